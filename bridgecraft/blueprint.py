@@ -1,0 +1,45 @@
+"""A blueprint: the plain-data interface between designing and constructing.
+
+An instruction moves one block to (y, z) in the plane through the middle of the cliffs,
+rotated `angle` degrees about x. A blueprint is a list of instructions, JSON-serialisable.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Instruction:
+    block: int
+    y: float
+    z: float
+    angle: float  # degrees about x: 0 lies flat across the valley, +-90 stands upright
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, item: dict) -> Instruction:
+        try:
+            return cls(int(item["block"]), float(item["y"]), float(item["z"]),
+                       float(item["angle"]))
+        except (KeyError, TypeError, ValueError) as error:
+            raise ValueError(f"an instruction needs numeric block, y, z and angle, got {item!r}"
+                             ) from error
+
+
+def save_blueprint(path: str | Path, instructions: list[Instruction]) -> None:
+    Path(path).write_text(json.dumps([i.to_dict() for i in instructions], indent=2) + "\n")
+
+
+def load_blueprint(path: str | Path) -> list[Instruction]:
+    try:
+        items = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as error:
+        raise ValueError(f"cannot read blueprint {path}: {error}") from error
+    if not isinstance(items, list):
+        raise ValueError(f"blueprint {path} must hold a JSON list of instructions")
+    return [Instruction.from_dict(item) for item in items]

@@ -1,0 +1,156 @@
+"""Command line: `bridgecraft design | demo | bench env`.
+
+Bad input ends with one line on stderr that names the value and the valid range, and exit
+status 2; nothing is written before the input has been checked.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from bridgecraft.config import SceneConfig
+
+DEMO_WIDTHS = (0.10, 0.22, 0.32)  # the paper's real-robot cliff distances
+EXIT_BAD_INPUT = 2
+
+
+class BadInput(ValueError):
+    """User input the command refuses: reported as one line, no traceback."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own usage errors: one line too
+        raise BadInput(message)
+
+
+def _width(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number in metres, got {text!r}") from None
+    max_span = SceneConfig().max_span()
+    if not 0 < value <= max_span:
+        raise argparse.ArgumentTypeError(
+            f"must be in (0, {max_span:.2f}] m (what {SceneConfig().num_blocks} blocks of "
+            f"{SceneConfig().block_length} m can span), got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="bridgecraft", description="Design and build bridges with no "
+                     "blueprint.")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    design = commands.add_parser("design", help="design a bridge for one cliff distance")
+    design.add_argument("--width", type=_width, required=True, help="gap in metres")
+    design.add_argument("--designer", default="oracle", help="oracle")
+    design.add_argument("--center", type=float, default=0.0, help="y of the gap's middle")
+    design.add_argument("--seed", type=int, default=0)
+    design.add_argument("--image", type=Path, help="PNG of the final scene")
+    design.add_argument("--video", type=Path, help="GIF or MP4, one frame per instruction")
+    design.add_argument("--json", action="store_true", help="print one JSON object")
+
+    demo = commands.add_parser("demo", help="the main job: design the paper's three bridges "
+                               "and write a picture of each")
+    demo.add_argument("--out", type=Path, default=Path("out"))
+
+    bench = commands.add_parser("bench", help="benchmarks")
+    bench_kind = bench.add_subparsers(dest="bench", required=True, parser_class=_Parser)
+    bench_env = bench_kind.add_parser("env", help="environment throughput on every core")
+    bench_env.add_argument("--seconds", type=float, default=None,
+                           help="wall-clock seconds per workload")
+    bench_env.add_argument("--workers", type=int, default=None, help="default: all cores")
+    bench_env.add_argument("--json", action="store_true")
+    return parser
+
+
+def _check_paths(*paths_and_suffixes) -> None:
+    from bridgecraft.sim.render import check_output_path
+    for path, suffixes in paths_and_suffixes:
+        if path is not None:
+            try:
+                check_output_path(path, suffixes)
+            except ValueError as error:
+                raise BadInput(str(error)) from None
+
+
+def _design(args) -> int:
+    from bridgecraft.design.episode import make_designer, run_design
+    from bridgecraft.design.oracle import DesignError
+    from bridgecraft.sim.render import IMAGE_SUFFIXES, VIDEO_SUFFIXES, save_image, save_video
+
+    _check_paths((args.image, IMAGE_SUFFIXES), (args.video, VIDEO_SUFFIXES))
+    try:
+        designer = make_designer(args.designer)
+        outcome = run_design(args.width, designer, center=args.center, seed=args.seed,
+                             record=bool(args.image or args.video))
+    except (DesignError, ValueError) as error:
+        raise BadInput(str(error)) from None
+    if args.image:
+        save_image(args.image, outcome.frames[-1])
+    if args.video:
+        save_video(args.video, outcome.frames)
+    if args.json:
+        print(json.dumps(outcome.to_dict()))
+    else:
+        print(_summary_line(outcome))
+    return 0
+
+
+def _summary_line(outcome) -> str:
+    verdict = "built" if outcome.success else "FAILED"
+    return (f"width {outcome.width:.3f} m  {outcome.designer}: {verdict} with "
+            f"{outcome.blocks_used} blocks, {len(outcome.instructions)} instructions, "
+            f"roughness {outcome.roughness_m * 1000:.2f} mm, return {outcome.reward:.3f}")
+
+
+def _demo(args) -> int:
+    from bridgecraft.design.episode import make_designer, run_design
+    from bridgecraft.sim.render import save_image, save_video
+
+    if args.out.exists() and not args.out.is_dir():
+        raise BadInput(f"--out {args.out} exists and is not a directory")
+    all_built = True
+    for width in DEMO_WIDTHS:
+        outcome = run_design(width, make_designer("oracle"), record=True)
+        image = args.out / f"bridge_{round(width * 100)}cm.png"
+        video = image.with_suffix(".gif")
+        save_image(image, outcome.frames[-1])
+        save_video(video, outcome.frames)
+        print(f"{_summary_line(outcome)}  -> {image}, {video}")
+        all_built &= outcome.success
+    return 0 if all_built else 1
+
+
+def _bench(args) -> int:
+    from bridgecraft.bench import env_speed
+
+    if args.seconds is not None and not args.seconds > 0:
+        raise BadInput(f"--seconds must be > 0, got {args.seconds}")
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers must be >= 1, got {args.workers}")
+    figures = env_speed.run(seconds=args.seconds or env_speed.DEFAULT_SECONDS,
+                            workers=args.workers)
+    if args.json:
+        print(json.dumps(figures))
+    else:
+        for key, value in figures.items():
+            print(f"{key:28s} {value}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        handler = {"design": _design, "demo": _demo, "bench": _bench}[args.command]
+        return handler(args)
+    except BadInput as error:
+        print(f"bridgecraft: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

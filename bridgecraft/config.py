@@ -1,0 +1,218 @@
+"""Configuration dataclasses shared by every layer: one place for every number.
+
+`SceneConfig` holds the geometry and physics of the teleport simulator, `TaskConfig` the MDP
+(gap sampling, horizon, reward, action discretisation). Lengths are metres, angles degrees
+in the public API and radians inside the simulator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from typing import Literal
+
+import numpy as np
+
+JointKind = Literal["planar", "free"]
+GRID_DECIMALS = 9  # grid values are rounded so that 0 is 0.0, not 5.6e-17
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Geometry and physics of the bridge scene.
+
+    Blocks are cuboids of `block_depth` (x) by `block_length` (y) by `block_thickness` (z) at
+    angle 0: lying flat with their long side across the valley. At +-90 degrees about x they
+    stand upright, `block_length` tall, as a pillar.
+    """
+
+    block_length: float = 0.12
+    block_thickness: float = 0.05
+    block_depth: float = 0.05
+    num_blocks: int = 7
+    cliff_height: float | None = None  # None -> block_length: a pillar is flush with the cliff top
+    cliff_width: float = 0.30  # y extent of each cliff
+    friction: float = 0.5
+    friction_noise: float = 0.0  # per-block friction uniform in friction +- noise, drawn from seed
+    density: float = 600.0  # kg/m^3, pine-like wood
+
+    # Degrees of freedom of a block. "planar" (slide y, slide z, hinge x) keeps every block in
+    # the instruction plane; "free" gives each block a 6-DoF free joint. See docs/PHYSICS.md.
+    joint: JointKind = "planar"
+
+    # Integration and contact, chosen by measurement (docs/PHYSICS.md).
+    timestep: float = 0.008
+    solver_iterations: int = 50
+    # Elliptic friction cones: on random drops the pyramidal cone left 0.4 % of settles
+    # creeping at the stillness thresholds until the step cap; elliptic left none and is
+    # faster (docs/PHYSICS.md).
+    cone: Literal["elliptic", "pyramidal"] = "elliptic"
+    contact_timeconst: float = 0.02  # solref[0]; must stay >= 2 * timestep
+    contact_dampratio: float = 1.0  # solref[1]
+
+    # Settling after a teleport: every block is still when its linear speed is below
+    # `still_linear_speed` and its angular speed below `still_angular_speed` at
+    # `still_checks` consecutive checks, one check every `check_interval` seconds.
+    still_linear_speed: float = 0.005  # m/s
+    still_angular_speed: float = 0.05  # rad/s
+    still_checks: int = 4
+    check_interval: float = 0.016  # s
+    max_settle_time: float = 4.0  # s of simulated time; then PlaceResult.cap_hit
+
+    # Teleporting into another body: the block is lifted in steps of `lift_step` until it
+    # penetrates nothing by more than `penetration_tolerance` (docs/PHYSICS.md).
+    lift_step: float = 0.0025
+    penetration_tolerance: float = 0.001
+
+    # Skyline: downward rays evenly spaced from one inner cliff edge to the other, both
+    # included, at most `ray_spacing` apart.
+    ray_spacing: float = 0.01
+    # Abutting decks settle a fraction of a millimetre apart; a ray that falls into such a
+    # crack would fail a bridge that any wheel rolls over. Where the centre ray fails, the
+    # point takes the lower of two rays crack_width / 2 to either side: narrow cracks are
+    # bridged, deck ends are not extended.
+    crack_width: float = 0.002
+    success_tolerance: float = 0.005  # a ray succeeds at >= cliff_height + thickness - tol
+
+    def __post_init__(self) -> None:
+        if self.cliff_height is None:
+            object.__setattr__(self, "cliff_height", self.block_length)
+        positive = ("block_length", "block_thickness", "block_depth", "cliff_height",
+                    "cliff_width", "density", "timestep", "lift_step", "contact_timeconst",
+                    "check_interval", "max_settle_time",
+                    "ray_spacing", "crack_width")
+        for name in positive:
+            value = getattr(self, name)
+            if not value > 0:
+                raise ValueError(f"SceneConfig.{name} must be > 0, got {value}")
+        if not 0 <= self.friction_noise < self.friction:
+            raise ValueError(f"SceneConfig.friction_noise must be in [0, friction), got "
+                             f"{self.friction_noise}")
+        if self.block_thickness > self.block_length:
+            raise ValueError(
+                f"SceneConfig.block_thickness ({self.block_thickness}) must not exceed "
+                f"block_length ({self.block_length})")
+        if not 1 <= self.num_blocks <= 64:
+            raise ValueError(f"SceneConfig.num_blocks must be in [1, 64], got {self.num_blocks}")
+        if self.cone not in ("elliptic", "pyramidal"):
+            raise ValueError(f"SceneConfig.cone must be 'elliptic' or 'pyramidal', got "
+                             f"{self.cone!r}")
+        if self.joint not in ("planar", "free"):
+            raise ValueError(f"SceneConfig.joint must be 'planar' or 'free', got {self.joint!r}")
+        if self.contact_timeconst < 2 * self.timestep:
+            raise ValueError(
+                f"SceneConfig.contact_timeconst ({self.contact_timeconst}) must be >= 2 * timestep "
+                f"({2 * self.timestep}); MuJoCo would silently stiffen it")
+
+    @property
+    def check_interval_steps(self) -> int:
+        return max(1, round(self.check_interval / self.timestep))
+
+    @property
+    def max_settle_steps(self) -> int:
+        return round(self.max_settle_time / self.timestep)
+
+    @property
+    def success_height(self) -> float:
+        """Success threshold H: cliff height plus one block thickness, less the tolerance."""
+        return self.cliff_height + self.block_thickness - self.success_tolerance
+
+    @property
+    def block_mass(self) -> float:
+        return self.density * self.block_length * self.block_thickness * self.block_depth
+
+    def max_span(self) -> float:
+        """Widest gap that `num_blocks` blocks could bridge: pillar-and-deck chains of
+        (num_blocks + 1) // 2 decks laid end to end (see bridgecraft.design.oracle)."""
+        return ((self.num_blocks + 1) // 2) * self.block_length
+
+
+@dataclass(frozen=True)
+class ActionGrid:
+    """Discretisation of one action coordinate: `count` values from `low` in steps of `step`."""
+
+    low: float
+    step: float
+    count: int
+
+    def __post_init__(self) -> None:
+        if self.count < 1 or not self.step > 0:
+            raise ValueError(f"ActionGrid needs count >= 1 and step > 0, got {self}")
+
+    @property
+    def high(self) -> float:
+        return self.low + self.step * (self.count - 1)
+
+    def values(self) -> np.ndarray:
+        return np.round(self.low + self.step * np.arange(self.count), GRID_DECIMALS)
+
+    def value(self, index: int) -> float:
+        return round(self.low + self.step * int(index), GRID_DECIMALS)
+
+    def index_of(self, value: float) -> int:
+        """Bin whose value is nearest to `value`; raises if `value` lies outside the grid."""
+        index = round((value - self.low) / self.step)
+        if not 0 <= index < self.count or abs(self.value(index) - value) > self.step / 2 + 1e-9:
+            raise ValueError(f"value {value} is outside the grid [{self.low}, {self.high}]")
+        return index
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """The MDP: gap sampling, horizon, reward and the discrete action grid.
+
+    Defaults are the paper's (appendix table) where it gives them. The action grid is ours:
+    5 mm in y and z so that decks laid 12 bins apart abut exactly, and 15 degree steps that
+    contain 0 and +-90 degrees exactly.
+    """
+
+    # Gap g between the inner cliff edges, in units of block_length.
+    min_gap: float = 0.5
+    max_gap: float = 3.5
+    hard_gap: float = 2.5  # a hard case has g > hard_gap
+    hard_case_prob: float = 0.01  # p, driven by the curriculum at run time
+    center_shift: float = 0.05  # the gap's centre is uniform on [-shift, shift] (metres)
+
+    horizon: int = 30  # T
+    terminate_on_success: bool = False  # the paper's episodes always run T steps
+
+    # Reward R = c_cons R_cons + c_succ R_succ + c_flat R_flat + c_mat R_mat.
+    c_cons: float = 0.05
+    c_succ: float = 0.1
+    c_flat: float = 1.5
+    c_mat: float = 0.1
+    flat_tolerance: float = 0.1  # d: tolerated total height variation of the deck (metres)
+
+    reset_token: float = -1.0  # fills the 12 configuration entries of a block in reset state
+
+    y_grid: ActionGrid = field(default_factory=lambda: ActionGrid(-0.35, 0.005, 141))
+    z_grid: ActionGrid = field(default_factory=lambda: ActionGrid(0.025, 0.005, 61))
+    angle_grid: ActionGrid = field(default_factory=lambda: ActionGrid(-90.0, 15.0, 13))
+
+    def __post_init__(self) -> None:
+        if not 0 < self.min_gap < self.max_gap:
+            raise ValueError(f"TaskConfig needs 0 < min_gap < max_gap, got {self.min_gap}, "
+                             f"{self.max_gap}")
+        if not self.min_gap <= self.hard_gap < self.max_gap:
+            raise ValueError(f"TaskConfig.hard_gap must be in [{self.min_gap}, {self.max_gap}), "
+                             f"got {self.hard_gap}")
+        check_probability(self.hard_case_prob)
+        if self.horizon < 1:
+            raise ValueError(f"TaskConfig.horizon must be >= 1, got {self.horizon}")
+        if self.center_shift < 0:
+            raise ValueError(f"TaskConfig.center_shift must be >= 0, got {self.center_shift}")
+
+
+def check_probability(p: float) -> float:
+    if not 0.0 <= p <= 1.0:
+        raise ValueError(f"hard-case probability must be in [0, 1], got {p}")
+    return float(p)
+
+
+def override(config, **changes):
+    """`dataclasses.replace` that names the unknown field instead of a TypeError traceback."""
+    known = {f.name for f in fields(config)}
+    unknown = sorted(set(changes) - known)
+    if unknown:
+        raise ValueError(f"unknown {type(config).__name__} field(s) {unknown}; "
+                         f"valid: {sorted(known)}")
+    return replace(config, **changes)

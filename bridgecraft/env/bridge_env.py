@@ -1,0 +1,121 @@
+"""BridgeEnv: the paper's blueprint-design MDP with the Gymnasium API.
+
+- Observation: (N + 2, 14) float32 tokens, see `bridgecraft.env.observation`.
+- Action: MultiDiscrete (block, y bin, z bin, angle bin) on the TaskConfig grids. A target
+  whose footprint misses the valley is the reset action: the block returns to staging.
+- Reward: the paper's four-part reward on the settled state after every step
+  (`bridgecraft.env.reward`); `info` carries each term.
+- Episodes last `TaskConfig.horizon` steps (truncation), as in the paper; set
+  `terminate_on_success` to end them at the first success instead.
+- Gap: a hard case with probability `hard_case_prob` (settable at run time by a curriculum,
+  also through a vector env's `set_attr`), otherwise uniform on the task space.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from bridgecraft.blueprint import Instruction
+from bridgecraft.config import SceneConfig, TaskConfig, check_probability
+from bridgecraft.env.actions import ActionCodec
+from bridgecraft.env.observation import OBJECT_DIM, observe
+from bridgecraft.env.reward import reward_terms
+from bridgecraft.env.tasks import Case, sample_case
+from bridgecraft.sim import BridgeSim, check_gap
+
+
+class BridgeEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(self, scene: SceneConfig | None = None, task: TaskConfig | None = None,
+                 render_mode: str | None = None):
+        self.scene = scene if scene is not None else SceneConfig()
+        self.task = task if task is not None else TaskConfig()
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.hard_case_prob = self.task.hard_case_prob
+        self.codec = ActionCodec(self.scene.num_blocks, self.task)
+        self.action_space = gym.spaces.MultiDiscrete(self.codec.nvec)
+        self.observation_space = gym.spaces.Box(
+            -np.inf, np.inf, shape=(self.scene.num_blocks + 2, OBJECT_DIM), dtype=np.float32)
+        self.sim = BridgeSim(self.scene)
+        self.case = Case(self.sim.gap, self.sim.center)
+        self.step_count = 0
+        self._renderer = None
+
+    @property
+    def hard_case_prob(self) -> float:
+        return self._hard_case_prob
+
+    @hard_case_prob.setter
+    def hard_case_prob(self, value: float) -> None:
+        self._hard_case_prob = check_probability(value)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Options: `gap` and `center` fix the case (otherwise sampled); `hard_case_prob`."""
+        super().reset(seed=seed)
+        options = options or {}
+        if "hard_case_prob" in options:
+            self.hard_case_prob = options["hard_case_prob"]
+        case = sample_case(self.np_random, self.scene, self.task, self.hard_case_prob)
+        if "gap" in options:
+            case = Case(check_gap(self.scene, options["gap"]), case.center)
+        if "center" in options:
+            case = Case(case.gap, float(options["center"]))
+        self.case = case
+        self.sim.reset(case.gap, case.center)
+        self.step_count = 0
+        return self._observation(), {"gap": case.gap, "center": case.center,
+                                     "hard": case.is_hard(self.scene, self.task)}
+
+    def step(self, action):
+        instruction = self.codec.decode(action)
+        result = self.sim.place(instruction.block, instruction.y, instruction.z,
+                                instruction.angle)
+        self.step_count += 1
+        heights, on_block = self.sim.skyline_caster.cast(self.sim.data)
+        covered = self.sim.skyline_caster.covered(heights, on_block)
+        blocks_used = int(self.sim.active.sum())
+        terms = reward_terms(covered, heights, blocks_used, self.scene.num_blocks, self.task)
+        success = bool(terms.success)
+        info = {
+            "success": success,
+            "blocks_used": blocks_used,
+            "reward_terms": terms.to_dict(),
+            "settle_steps": result.settle_steps,
+            "settle_cap_hit": result.cap_hit,
+            "lifted": result.lifted,
+            "reset_action": result.reset_action,
+            "reset_blocks": result.reset_blocks,
+            "instruction": instruction.to_dict(),
+        }
+        terminated = success and self.task.terminate_on_success
+        truncated = self.step_count >= self.task.horizon
+        return self._observation(), terms.total, terminated, truncated, info
+
+    def encode(self, instruction: Instruction) -> np.ndarray:
+        """The action that performs `instruction` (its values must lie on the grids)."""
+        return self.codec.encode(instruction)
+
+    def decode(self, action) -> Instruction:
+        return self.codec.decode(action)
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            from bridgecraft.sim.render import SceneRenderer
+            self._renderer = SceneRenderer(self.sim.model)
+        return self._renderer.frame(self.sim.data)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def _observation(self) -> np.ndarray:
+        return observe(self.sim, self.step_count, self.task.horizon, self.task.reset_token)

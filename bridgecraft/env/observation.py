@@ -1,0 +1,40 @@
+"""Object-centric observation: one 14-D token per block and per cliff (the paper's state).
+
+Token layout: position (3), Euler angles xyz (3), linear velocity (3), angular velocity (3),
+object type (1: 0 block, 1 cliff), time t / T (1). Blocks in the reset state have their first
+12 entries replaced by the reset token. Blocks come first, then the left and right cliff.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bridgecraft.sim import BridgeSim
+
+OBJECT_DIM = 14
+CONFIG_DIM = 12  # entries hidden by the reset token
+BLOCK_TYPE, CLIFF_TYPE = 0.0, 1.0
+
+
+def quat_to_euler(quat: np.ndarray) -> np.ndarray:
+    """(n, 4) quaternions wxyz -> (n, 3) intrinsic xyz Euler angles (roll, pitch, yaw)."""
+    w, x, y, z = quat.T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.stack([roll, pitch, yaw], axis=1)
+
+
+def observe(sim: BridgeSim, step: int, horizon: int, reset_token: float) -> np.ndarray:
+    num_blocks = sim.config.num_blocks
+    obs = np.zeros((num_blocks + 2, OBJECT_DIM), dtype=np.float32)
+    poses = sim.block_poses()
+    obs[:num_blocks, 0:3] = poses[:, :3]
+    obs[:num_blocks, 3:6] = quat_to_euler(poses[:, 3:])
+    obs[:num_blocks, 6:12] = sim.block_velocities()
+    obs[:num_blocks][~sim.active, :CONFIG_DIM] = reset_token
+    obs[:num_blocks, 12] = BLOCK_TYPE
+    obs[num_blocks:, 0:3] = sim.cliff_positions()
+    obs[num_blocks:, 12] = CLIFF_TYPE
+    obs[:, 13] = step / horizon
+    return obs

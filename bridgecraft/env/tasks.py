@@ -1,0 +1,44 @@
+"""Gap sampling: uniform over the task space, or a hard case with probability p."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bridgecraft.config import SceneConfig, TaskConfig
+
+
+@dataclass(frozen=True)
+class Case:
+    gap: float  # metres between the inner cliff edges
+    center: float  # y of the gap's middle
+
+    def is_hard(self, scene: SceneConfig, task: TaskConfig) -> bool:
+        return self.gap > task.hard_gap * scene.block_length
+
+
+def gap_range(scene: SceneConfig, task: TaskConfig, hard: bool = False) -> tuple[float, float]:
+    low = task.hard_gap if hard else task.min_gap
+    return low * scene.block_length, task.max_gap * scene.block_length
+
+
+def sample_case(rng: np.random.Generator, scene: SceneConfig, task: TaskConfig,
+                hard_case_prob: float) -> Case:
+    """With probability p a hard gap (uniform above hard_gap), else uniform on the task space."""
+    hard = rng.random() < hard_case_prob
+    gap = rng.uniform(*gap_range(scene, task, hard))
+    center = rng.uniform(-task.center_shift, task.center_shift)
+    return Case(float(gap), float(center))
+
+
+def case_set(count: int, seed: int, scene: SceneConfig, task: TaskConfig,
+             kind: str = "hard") -> list[Case]:
+    """A fixed, seeded set of evaluation cases: `hard` (all hard) or `all` (uniform)."""
+    if kind not in ("hard", "all"):
+        raise ValueError(f"case kind must be 'hard' or 'all', got {kind!r}")
+    if count < 1:
+        raise ValueError(f"case count must be >= 1, got {count}")
+    rng = np.random.default_rng(seed)
+    p = 1.0 if kind == "hard" else 0.0
+    return [sample_case(rng, scene, task, p) for _ in range(count)]

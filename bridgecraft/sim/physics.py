@@ -1,0 +1,296 @@
+"""The teleport simulator: put one block at (y, z, angle), then run physics until all is still.
+
+Semantics, in the order `BridgeSim.place` applies them:
+
+1. *Reset action.* A target whose footprint (the block's extent in y) does not overlap the
+   valley sends the block back to staging.
+2. *Teleport.* Otherwise the block is put at the target with zero velocity. If it would
+   penetrate another body (a block, a cliff, the floor) by more than
+   `SceneConfig.penetration_tolerance`, it is lifted straight up in `lift_step` increments to
+   the first height where it does not: a block is never created inside another, so contact
+   forces stay bounded and the scene never blows up. `PlaceResult.lifted` reports the lift.
+3. *Settle.* Physics runs until every block in the valley is still (linear and angular speed
+   below thresholds at several consecutive checks) or the step cap is reached.
+4. *Reset rule.* A block whose footprint no longer overlaps the valley returns to staging;
+   if that removed support from others, settling runs again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from bridgecraft.config import SceneConfig
+from bridgecraft.sim import scene as scene_lib
+from bridgecraft.sim.skyline import Skyline, total_variation
+
+MAX_RESET_ROUNDS = 4  # settle -> reset-rule rounds; each round can only remove blocks
+
+
+@dataclass(frozen=True)
+class PlaceResult:
+    """What one instruction did."""
+
+    settle_steps: int  # physics steps run after the teleport, over all rounds
+    cap_hit: bool  # settling stopped at max_settle_steps with something still moving
+    lifted: float  # metres the block was raised above its target to clear other bodies
+    reset_action: bool  # the target was outside the valley
+    reset_blocks: tuple[int, ...]  # blocks sent back to staging by the reset rule
+
+
+class BridgeSim:
+    """Two cliffs `gap` apart around y = `center`, N blocks in staging.
+
+    Angles in this API are degrees about the x axis; 0 lies flat across the valley, +-90
+    stands upright. `seed` drives the only random element, per-block friction noise
+    (`SceneConfig.friction_noise`, off by default).
+    """
+
+    def __init__(self, scene: SceneConfig | None = None, gap: float = 0.30,
+                 center: float = 0.0, seed: int = 0):
+        self.config = scene if scene is not None else SceneConfig()
+        self.model, self.ids = scene_lib.build_model(self.config)
+        self.data = mujoco.MjData(self.model)
+        self._block_half = np.array([self.config.block_depth, self.config.block_length,
+                                     self.config.block_thickness]) / 2
+        self._bound_radius = float(np.linalg.norm(self._block_half))
+        self._lin_idx, self._ang_idx = self._velocity_indices()
+        self.reset(gap, center, seed)
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, gap: float | None = None, center: float | None = None,
+              seed: int | None = None) -> None:
+        """New cliffs (keeps the old ones where None) and every block back in staging."""
+        gap = self.gap if gap is None else gap
+        center = self.center if center is None else center
+        check_gap(self.config, gap)
+        if not math.isfinite(center):
+            raise ValueError(f"center must be a finite number, got {center}")
+        self.gap, self.center = float(gap), float(center)
+        if seed is not None:
+            self.seed = seed
+            self._randomise_friction(np.random.default_rng(seed))
+        scene_lib.place_cliffs(self.model, self.ids, self.config, self.gap, self.center)
+        mujoco.mj_resetData(self.model, self.data)
+        self.active = np.zeros(self.config.num_blocks, dtype=bool)
+        for block in range(self.config.num_blocks):
+            self._park(block)
+        self.skyline_caster = Skyline(self.model, self.config, self.ids.block_geoms,
+                                      self.gap, self.center)
+        mujoco.mj_kinematics(self.model, self.data)
+
+    @property
+    def valley(self) -> tuple[float, float]:
+        """y of the left and right inner cliff edges."""
+        return self.center - self.gap / 2, self.center + self.gap / 2
+
+    # ------------------------------------------------------------------ the instruction
+    def place(self, block: int, y: float, z: float, angle: float) -> PlaceResult:
+        """Teleport `block` to (y, z) at `angle` degrees about x, then settle."""
+        self._check_block(block)
+        for name, value in (("y", y), ("z", z), ("angle", angle)):
+            if not math.isfinite(value):
+                raise ValueError(f"{name} must be a finite number, got {value}")
+        angle_rad = math.radians(angle)
+        was_active = bool(self.active[block])
+        if not self._overlaps_valley(y, self._footprint_half(angle_rad)):
+            if not was_active:  # already in staging: nothing moves
+                return PlaceResult(0, False, 0.0, True, ())
+            self._park(block)
+            steps, cap_hit, reset_blocks = self._settle_and_apply_reset_rule()
+            return PlaceResult(steps, cap_hit, 0.0, True, (block, *reset_blocks))
+        self._release(block)
+        lifted = self._teleport_clear(block, y, z, angle_rad)
+        steps, cap_hit, reset_blocks = self._settle_and_apply_reset_rule()
+        return PlaceResult(steps, cap_hit, lifted, False, reset_blocks)
+
+    def wait(self, seconds: float) -> PlaceResult:
+        """Run physics for `seconds` whether or not things are still, then apply the reset
+        rule. Tests use it to show that what `place` called still stays still."""
+        steps = round(seconds / self.config.timestep)
+        mujoco.mj_step(self.model, self.data, nstep=steps)
+        leaving = self._blocks_outside_valley()
+        for block in leaving:
+            self._park(block)
+        mujoco.mj_kinematics(self.model, self.data)
+        return PlaceResult(steps, False, 0.0, False, tuple(leaving))
+
+    # ------------------------------------------------------------------ observation
+    def block_poses(self) -> np.ndarray:
+        """(N, 7): position xyz and orientation quaternion wxyz of every block."""
+        bodies = self.ids.block_bodies
+        return np.concatenate([self.data.xpos[bodies], self.data.xquat[bodies]], axis=1)
+
+    def block_velocities(self) -> np.ndarray:
+        """(N, 6): linear and angular velocity in the world frame."""
+        qvel = self.data.qvel
+        linear = qvel[self._lin_idx]
+        angular = qvel[self._ang_idx]
+        if self.config.joint == "planar":
+            zeros = np.zeros(self.config.num_blocks)
+            linear = np.stack([zeros, linear[:, 0], linear[:, 1]], axis=1)
+            angular = np.stack([angular[:, 0], zeros, zeros], axis=1)
+        else:  # free joint: angular velocity is in the body frame
+            rot = self.data.xmat[self.ids.block_bodies].reshape(-1, 3, 3)
+            angular = np.einsum("nij,nj->ni", rot, angular)
+        return np.concatenate([linear, angular], axis=1)
+
+    def cliff_positions(self) -> np.ndarray:
+        """(2, 3): centre of the left and right cliff."""
+        return self.model.geom_pos[list(self.ids.cliff_geoms)].copy()
+
+    def skyline(self) -> np.ndarray:
+        """Height of the first surface under each ray sample point over the gap."""
+        return self.skyline_caster.cast(self.data)[0]
+
+    def coverage(self) -> np.ndarray:
+        """Per ray: does it hit a block at or above the success height?"""
+        return self.skyline_caster.covered(*self.skyline_caster.cast(self.data))
+
+    def is_success(self) -> bool:
+        """Every ray over the gap hits a block at >= cliff_height + thickness - tolerance."""
+        return bool(self.coverage().all())
+
+    def roughness(self) -> float:
+        """Total height variation of the skyline (the paper's flatness penalty)."""
+        return total_variation(self.skyline())
+
+    # ------------------------------------------------------------------ internals
+    def _velocity_indices(self) -> tuple[np.ndarray, np.ndarray]:
+        dof = self.ids.dof_adr[:, None]
+        if self.config.joint == "planar":  # dofs: slide y, slide z, hinge x
+            return dof + np.arange(2), dof + np.arange(2, 3)
+        return dof + np.arange(3), dof + np.arange(3, 6)
+
+    def _check_block(self, block: int) -> None:
+        if not (isinstance(block, (int, np.integer)) and 0 <= block < self.config.num_blocks):
+            raise ValueError(
+                f"block must be an integer in [0, {self.config.num_blocks - 1}], got {block!r}")
+
+    def _randomise_friction(self, rng: np.random.Generator) -> None:
+        noise = self.config.friction_noise
+        friction = self.config.friction + rng.uniform(-noise, noise, self.config.num_blocks)
+        self.model.geom_friction[self.ids.block_geoms, 0] = friction
+
+    def _set_pose(self, block: int, y: float, z: float, angle_rad: float) -> None:
+        adr, dof = self.ids.qpos_adr[block], self.ids.dof_adr[block]
+        if self.config.joint == "planar":
+            self.data.qpos[adr:adr + 3] = (y, z, angle_rad)
+            self.data.qvel[dof:dof + 3] = 0.0
+        else:
+            half = angle_rad / 2
+            self.data.qpos[adr:adr + 7] = (0.0, y, z, math.cos(half), math.sin(half), 0.0, 0.0)
+            self.data.qvel[dof:dof + 6] = 0.0
+
+    def _park(self, block: int) -> None:
+        self.active[block] = False
+        scene_lib.set_parked(self.model, self.ids, block, parked=True)
+        self._set_pose(block, *scene_lib.staging_pose(self.config, block), 0.0)
+
+    def _release(self, block: int) -> None:
+        self.active[block] = True
+        scene_lib.set_parked(self.model, self.ids, block, parked=False)
+
+    def _footprint_half(self, angle_rad: float) -> float:
+        """Half extent in y of a block lying in the instruction plane at this angle."""
+        half = self._block_half
+        return abs(math.cos(angle_rad)) * half[1] + abs(math.sin(angle_rad)) * half[2]
+
+    def _overlaps_valley(self, y: float, half_extent: float) -> bool:
+        left, right = self.valley
+        return y - half_extent < right and y + half_extent > left
+
+    def _obstacle_geoms(self, block: int) -> list[int]:
+        others = [int(g) for i, g in enumerate(self.ids.block_geoms)
+                  if self.active[i] and i != block]
+        return [self.ids.floor_geom, *self.ids.cliff_geoms, *others]
+
+    def _penetrates(self, geom: int, obstacles: list[int]) -> bool:
+        mujoco.mj_kinematics(self.model, self.data)
+        tolerance = self.config.penetration_tolerance
+        position = self.data.geom_xpos[geom]
+        for other in obstacles:
+            if other != self.ids.floor_geom:  # cheap bounding-sphere rejection
+                reach = self._bound_radius + self.model.geom_rbound[other]
+                if np.sum((self.data.geom_xpos[other] - position) ** 2) > reach * reach:
+                    continue
+            if mujoco.mj_geomDistance(self.model, self.data, geom, other, 0.0, None) < -tolerance:
+                return True
+        return False
+
+    def _teleport_clear(self, block: int, y: float, z: float, angle_rad: float) -> float:
+        """Teleport, lifting until nothing is penetrated; returns the lift in metres."""
+        geom = int(self.ids.block_geoms[block])
+        obstacles = self._obstacle_geoms(block)
+        # Above the highest obstacle top the block is certainly free: the lift ends there.
+        tops = [self.config.cliff_height]
+        tops += [self.data.geom_xpos[g, 2] + self.model.geom_rbound[g] for g in obstacles[3:]]
+        ceiling = max(z, max(tops) + self._bound_radius)
+        lift = 0.0
+        self._set_pose(block, y, z, angle_rad)
+        while z + lift < ceiling and self._penetrates(geom, obstacles):
+            lift += self.config.lift_step
+            self._set_pose(block, y, z + lift, angle_rad)
+        return lift
+
+    def _still(self) -> bool:
+        if not self.active.any():
+            return True
+        qvel = self.data.qvel
+        active = self.active
+        linear = np.linalg.norm(qvel[self._lin_idx[active]], axis=1)
+        angular = np.linalg.norm(qvel[self._ang_idx[active]], axis=1)
+        return bool(linear.max() < self.config.still_linear_speed
+                    and angular.max() < self.config.still_angular_speed)
+
+    def _settle(self, step_budget: int) -> tuple[int, bool]:
+        """Step until still for `still_checks` consecutive checks; returns (steps, cap_hit)."""
+        config = self.config
+        steps = still_checks = 0
+        while steps < step_budget:
+            chunk = min(config.check_interval_steps, step_budget - steps)
+            mujoco.mj_step(self.model, self.data, nstep=chunk)
+            steps += chunk
+            still_checks = still_checks + 1 if self._still() else 0
+            if still_checks >= config.still_checks:
+                return steps, False
+        if not np.isfinite(self.data.qpos).all():
+            raise FloatingPointError("simulation diverged (non-finite state); please report")
+        return steps, True
+
+    def _settle_and_apply_reset_rule(self) -> tuple[int, bool, tuple[int, ...]]:
+        total_steps, cap_hit, reset_blocks = 0, False, []
+        for _ in range(MAX_RESET_ROUNDS):
+            steps, cap_hit = self._settle(self.config.max_settle_steps - total_steps)
+            total_steps += steps
+            leaving = self._blocks_outside_valley()
+            for block in leaving:
+                self._park(block)
+            reset_blocks.extend(leaving)
+            if not leaving or not self.active.any() or total_steps >= self.config.max_settle_steps:
+                break
+        mujoco.mj_kinematics(self.model, self.data)
+        return total_steps, cap_hit, tuple(reset_blocks)
+
+    def _blocks_outside_valley(self) -> list[int]:
+        mujoco.mj_kinematics(self.model, self.data)
+        leaving = []
+        for block in np.flatnonzero(self.active):
+            geom = self.ids.block_geoms[block]
+            rot = self.data.geom_xmat[geom].reshape(3, 3)
+            half_y = float(np.abs(rot[1]) @ self._block_half)
+            if not self._overlaps_valley(float(self.data.geom_xpos[geom, 1]), half_y):
+                leaving.append(int(block))
+        return leaving
+
+
+def check_gap(config: SceneConfig, gap: float) -> float:
+    """A gap must be positive and no wider than the blocks can span."""
+    max_span = config.max_span()
+    if not (isinstance(gap, (int, float, np.floating)) and 0 < gap <= max_span):
+        raise ValueError(f"gap must be in (0, {max_span:.3f}] m for {config.num_blocks} blocks "
+                         f"of length {config.block_length} m, got {gap}")
+    return float(gap)

@@ -1,0 +1,79 @@
+"""CLI smoke tests and bad input: one clear line, exit status 2, no traceback."""
+
+import json
+import subprocess
+import sys
+
+import imageio.v3 as iio
+import pytest
+
+from bridgecraft.cli import main
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "bridgecraft.cli", *args], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_design_json(capsys):
+    assert main(["design", "--width", "0.22", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("width", "designer", "success", "blocks_used", "flatness", "instructions"):
+        assert key in out
+    assert out["success"] and out["blocks_used"] == 3 and out["designer"] == "oracle"
+    assert out["instructions"][0] == {"block": 0, "y": 0.0, "z": 0.06, "angle": 90.0}
+
+
+def test_design_writes_image_and_video(tmp_path, capsys):
+    image, video = tmp_path / "a" / "b.png", tmp_path / "c.gif"
+    assert main(["design", "--width", "0.32", "--image", str(image), "--video", str(video)]) == 0
+    assert "built with 5 blocks" in capsys.readouterr().out
+    assert iio.imread(image).shape == (480, 640, 3)
+    assert iio.imread(video, index=None).shape[0] == 6  # initial frame + one per instruction
+
+
+def test_design_mp4(tmp_path):
+    video = tmp_path / "d.mp4"
+    assert main(["design", "--width", "0.10", "--video", str(video)]) == 0
+    assert video.stat().st_size > 1000
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--width", "0"], "must be in (0, 0.48] m"),
+    (["--width", "0.9"], "got 0.9"),
+    (["--width", "wide"], "must be a number"),
+    (["--width", "0.2", "--designer", "magic"], "unknown designer 'magic'; valid: oracle"),
+    (["--width", "0.2", "--image", "x.jpg"], "must end in one of .png"),
+    (["--width", "0.2", "--video", "x.avi"], ".gif, .mp4"),
+])
+def test_bad_input_is_one_line(args, message, tmp_path):
+    result = run_cli("design", *args)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.stdout == ""
+
+
+def test_bad_path_writes_nothing(tmp_path):
+    image = tmp_path / "dir_instead"
+    image.mkdir()
+    result = run_cli("design", "--width", "0.2", "--image", str(image) + "/", "--json")
+    assert result.returncode == 2 and result.stdout == ""
+
+
+def test_demo_writes_three_pictures(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["bridge_10cm.gif", "bridge_10cm.png", "bridge_22cm.gif", "bridge_22cm.png",
+                     "bridge_32cm.gif", "bridge_32cm.png"]
+    assert capsys.readouterr().out.count("built with") == 3
+
+
+def test_bench_env_smoke():
+    result = run_cli("bench", "env", "--seconds", "0.5", "--workers", "1", "--json")
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout)
+    for key in ("oracle_env_steps_per_s", "random_env_steps_per_s", "raw_physics_steps_per_s",
+                "oracle_mean_settle_steps", "random_mean_settle_steps"):
+        assert figures[key] > 0
