@@ -58,8 +58,11 @@ class SceneConfig:
     check_interval: float = 0.016  # s
     max_settle_time: float = 4.0  # s of simulated time; then PlaceResult.cap_hit
 
-    # Teleporting into another body: the block is lifted in steps of `lift_step` until it
-    # penetrates nothing by more than `penetration_tolerance` (docs/PHYSICS.md).
+    # Teleporting into another body. "lift": the block is raised in steps of `lift_step`
+    # until it penetrates nothing by more than `penetration_tolerance`. "resolve": it is left
+    # where it was put and the contact solver pushes the bodies apart (measured against
+    # "lift" in docs/PHYSICS.md).
+    overlap: Literal["lift", "resolve"] = "lift"
     lift_step: float = 0.0025
     penetration_tolerance: float = 0.001
 
@@ -96,6 +99,9 @@ class SceneConfig:
         if self.cone not in ("elliptic", "pyramidal"):
             raise ValueError(f"SceneConfig.cone must be 'elliptic' or 'pyramidal', got "
                              f"{self.cone!r}")
+        if self.overlap not in ("lift", "resolve"):
+            raise ValueError(f"SceneConfig.overlap must be 'lift' or 'resolve', got "
+                             f"{self.overlap!r}")
         if self.joint not in ("planar", "free"):
             raise ValueError(f"SceneConfig.joint must be 'planar' or 'free', got {self.joint!r}")
         if self.contact_timeconst < 2 * self.timestep:

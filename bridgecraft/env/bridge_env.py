@@ -89,6 +89,7 @@ class BridgeEnv(gym.Env):
             "settle_steps": result.settle_steps,
             "settle_cap_hit": result.cap_hit,
             "lifted": result.lifted,
+            "peak_rise_speed": result.peak_rise_speed,
             "reset_action": result.reset_action,
             "reset_blocks": result.reset_blocks,
             "instruction": instruction.to_dict(),

@@ -9,6 +9,7 @@ Semantics, in the order `BridgeSim.place` applies them:
    `SceneConfig.penetration_tolerance`, it is lifted straight up in `lift_step` increments to
    the first height where it does not: a block is never created inside another, so contact
    forces stay bounded and the scene never blows up. `PlaceResult.lifted` reports the lift.
+   (`SceneConfig.overlap = "resolve"` skips the lift, for comparison; docs/PHYSICS.md.)
 3. *Settle.* Physics runs until every block in the valley is still (linear and angular speed
    below thresholds at several consecutive checks) or the step cap is reached.
 4. *Reset rule.* A block whose footprint no longer overlaps the valley returns to staging;
@@ -39,6 +40,9 @@ class PlaceResult:
     lifted: float  # metres the block was raised above its target to clear other bodies
     reset_action: bool  # the target was outside the valley
     reset_blocks: tuple[int, ...]  # blocks sent back to staging by the reset rule
+    # Highest upward block speed (m/s) seen at the settle checks. Falling and landing never
+    # make it large; a block pushed out of an overlap does: it measures teleport safety.
+    peak_rise_speed: float = 0.0
 
 
 class BridgeSim:
@@ -100,12 +104,16 @@ class BridgeSim:
             if not was_active:  # already in staging: nothing moves
                 return PlaceResult(0, False, 0.0, True, ())
             self._park(block)
-            steps, cap_hit, reset_blocks = self._settle_and_apply_reset_rule()
-            return PlaceResult(steps, cap_hit, 0.0, True, (block, *reset_blocks))
+            steps, cap_hit, reset_blocks, peak = self._settle_and_apply_reset_rule()
+            return PlaceResult(steps, cap_hit, 0.0, True, (block, *reset_blocks), peak)
         self._release(block)
-        lifted = self._teleport_clear(block, y, z, angle_rad)
-        steps, cap_hit, reset_blocks = self._settle_and_apply_reset_rule()
-        return PlaceResult(steps, cap_hit, lifted, False, reset_blocks)
+        if self.config.overlap == "lift":
+            lifted = self._teleport_clear(block, y, z, angle_rad)
+        else:
+            lifted = 0.0
+            self._set_pose(block, y, z, angle_rad)
+        steps, cap_hit, reset_blocks, peak = self._settle_and_apply_reset_rule()
+        return PlaceResult(steps, cap_hit, lifted, False, reset_blocks, peak)
 
     def wait(self, seconds: float) -> PlaceResult:
         """Run physics for `seconds` whether or not things are still, then apply the reset
@@ -236,36 +244,43 @@ class BridgeSim:
             self._set_pose(block, y, z + lift, angle_rad)
         return lift
 
-    def _still(self) -> bool:
+    def _speeds(self) -> tuple[float, float, float]:
+        """Highest linear, angular and upward speed over the blocks in the valley."""
         if not self.active.any():
-            return True
-        qvel = self.data.qvel
-        active = self.active
-        linear = np.linalg.norm(qvel[self._lin_idx[active]], axis=1)
+            return 0.0, 0.0, 0.0
+        qvel, active = self.data.qvel, self.active
+        linear_velocity = qvel[self._lin_idx[active]]
+        linear = np.linalg.norm(linear_velocity, axis=1)
         angular = np.linalg.norm(qvel[self._ang_idx[active]], axis=1)
-        return bool(linear.max() < self.config.still_linear_speed
-                    and angular.max() < self.config.still_angular_speed)
+        return float(linear.max()), float(angular.max()), float(linear_velocity[:, -1].max())
 
-    def _settle(self, step_budget: int) -> tuple[int, bool]:
-        """Step until still for `still_checks` consecutive checks; returns (steps, cap_hit)."""
+    def _settle(self, step_budget: int) -> tuple[int, bool, float]:
+        """Step until still at `still_checks` consecutive checks.
+
+        Returns (steps, cap_hit, peak upward speed seen at the checks)."""
         config = self.config
         steps = still_checks = 0
+        peak = 0.0
         while steps < step_budget:
             chunk = min(config.check_interval_steps, step_budget - steps)
             mujoco.mj_step(self.model, self.data, nstep=chunk)
             steps += chunk
-            still_checks = still_checks + 1 if self._still() else 0
+            linear, angular, rise = self._speeds()
+            peak = max(peak, rise)
+            still = linear < config.still_linear_speed and angular < config.still_angular_speed
+            still_checks = still_checks + 1 if still else 0
             if still_checks >= config.still_checks:
-                return steps, False
+                return steps, False, peak
         if not np.isfinite(self.data.qpos).all():
             raise FloatingPointError("simulation diverged (non-finite state); please report")
-        return steps, True
+        return steps, True, peak
 
-    def _settle_and_apply_reset_rule(self) -> tuple[int, bool, tuple[int, ...]]:
-        total_steps, cap_hit, reset_blocks = 0, False, []
+    def _settle_and_apply_reset_rule(self) -> tuple[int, bool, tuple[int, ...], float]:
+        total_steps, cap_hit, reset_blocks, peak = 0, False, [], 0.0
         for _ in range(MAX_RESET_ROUNDS):
-            steps, cap_hit = self._settle(self.config.max_settle_steps - total_steps)
+            steps, cap_hit, round_peak = self._settle(self.config.max_settle_steps - total_steps)
             total_steps += steps
+            peak = max(peak, round_peak)
             leaving = self._blocks_outside_valley()
             for block in leaving:
                 self._park(block)
@@ -273,7 +288,7 @@ class BridgeSim:
             if not leaving or not self.active.any() or total_steps >= self.config.max_settle_steps:
                 break
         mujoco.mj_kinematics(self.model, self.data)
-        return total_steps, cap_hit, tuple(reset_blocks)
+        return total_steps, cap_hit, tuple(reset_blocks), peak
 
     def _blocks_outside_valley(self) -> list[int]:
         mujoco.mj_kinematics(self.model, self.data)
