@@ -9,6 +9,9 @@ export MUJOCO_GL ?= egl
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PYTHON) -m pip install --quiet --upgrade pip
+	# CPU build of torch first, by exact version: a bare `torch` requirement would pull
+	# a multi-GB CUDA build.
+	$(PYTHON) -m pip install --quiet torch==2.13.0
 	$(PYTHON) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 

@@ -1,4 +1,4 @@
-"""Command line: `bridgecraft design | demo | bench env`.
+"""Command line: `bridgecraft design | demo | train | evaluate | plot | bench env | bench train`.
 
 Bad input ends with one line on stderr that names the value and the valid range, and exit
 status 2; nothing is written before the input has been checked.
@@ -46,7 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     design = commands.add_parser("design", help="design a bridge for one cliff distance")
     design.add_argument("--width", type=_width, required=True, help="gap in metres")
-    design.add_argument("--designer", default="oracle", help="oracle")
+    design.add_argument("--designer", default="oracle", help="oracle or policy")
+    design.add_argument("--checkpoint", type=Path, help="model or checkpoint of the policy")
+    design.add_argument("--stochastic", action="store_true", help="sample the policy")
     design.add_argument("--center", type=float, default=0.0, help="y of the gap's middle")
     design.add_argument("--seed", type=int, default=0)
     design.add_argument("--image", type=Path, help="PNG of the final scene")
@@ -57,6 +59,37 @@ def build_parser() -> argparse.ArgumentParser:
                                "and write a picture of each")
     demo.add_argument("--out", type=Path, default=Path("out"))
 
+    train = commands.add_parser("train", help="train a blueprint policy (PPG or PPO)")
+    train.add_argument("--algo", choices=["ppg", "ppo"])
+    train.add_argument("--arch", choices=["shared", "dual"])
+    train.add_argument("--autoregressive", action="store_true", default=None,
+                       help="condition the target bins on the chosen block")
+    train.add_argument("--no-curriculum", dest="curriculum", action="store_false", default=None,
+                       help="hard cases with fixed probability 0.91")
+    train.add_argument("--total-steps", type=int)
+    train.add_argument("--workers", type=int, help="rollout processes (default: one per core)")
+    train.add_argument("--num-envs", type=int, help="parallel environments (default 32)")
+    train.add_argument("--seed", type=int)
+    train.add_argument("--config", type=Path, help="JSON file of TrainConfig fields")
+    train.add_argument("--set", action="append", default=[], metavar="FIELD=JSON",
+                       help="override any TrainConfig field, e.g. --set n_epochs=4")
+    train.add_argument("--out", type=Path, required=True, help="run directory")
+    train.add_argument("--resume", action="store_true", help="continue the run in --out")
+    train.add_argument("--max-iterations", type=int, help="stop after this many iterations")
+    train.add_argument("--no-progress", action="store_true")
+
+    evaluate = commands.add_parser("evaluate", help="evaluate a policy on fixed cases")
+    evaluate.add_argument("--checkpoint", type=Path, required=True)
+    evaluate.add_argument("--cases", choices=["hard", "all"], default="hard")
+    evaluate.add_argument("--episodes", type=int, default=100)
+    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--stochastic", action="store_true")
+    evaluate.add_argument("--json", action="store_true")
+
+    plot = commands.add_parser("plot", help="learning curves of run directories")
+    plot.add_argument("runs", type=Path, nargs="+")
+    plot.add_argument("--out", type=Path, required=True, help="PNG file")
+
     bench = commands.add_parser("bench", help="benchmarks")
     bench_kind = bench.add_subparsers(dest="bench", required=True, parser_class=_Parser)
     bench_env = bench_kind.add_parser("env", help="environment throughput on every core")
@@ -64,6 +97,10 @@ def build_parser() -> argparse.ArgumentParser:
                            help="wall-clock seconds per workload")
     bench_env.add_argument("--workers", type=int, default=None, help="default: all cores")
     bench_env.add_argument("--json", action="store_true")
+    bench_train = bench_kind.add_parser("train", help="learner throughput")
+    bench_train.add_argument("--no-end-to-end", action="store_true",
+                             help="skip the full default iteration (about a minute)")
+    bench_train.add_argument("--json", action="store_true")
     return parser
 
 
@@ -84,7 +121,10 @@ def _design(args) -> int:
 
     _check_paths((args.image, IMAGE_SUFFIXES), (args.video, VIDEO_SUFFIXES))
     try:
-        designer = make_designer(args.designer)
+        if args.designer == "policy":
+            designer = _policy_designer(args.checkpoint, args.stochastic, args.seed)
+        else:
+            designer = make_designer(args.designer)
         outcome = run_design(args.width, designer, center=args.center, seed=args.seed,
                              record=bool(args.image or args.video))
     except (DesignError, ValueError) as error:
@@ -98,6 +138,16 @@ def _design(args) -> int:
     else:
         print(_summary_line(outcome))
     return 0
+
+
+def _policy_designer(checkpoint: Path | None, stochastic: bool, seed: int):
+    from bridgecraft.agents.designer import PolicyDesigner
+
+    if checkpoint is None:
+        raise BadInput("--designer policy needs --checkpoint PATH (a model.pt or checkpoint.pt)")
+    if not checkpoint.is_file():
+        raise BadInput(f"--checkpoint {checkpoint} does not exist")
+    return PolicyDesigner(checkpoint, stochastic=stochastic, seed=seed)
 
 
 def _summary_line(outcome) -> str:
@@ -125,7 +175,95 @@ def _demo(args) -> int:
     return 0 if all_built else 1
 
 
+def _train_config(args):
+    from bridgecraft.agents.train_config import TrainConfig
+
+    values = TrainConfig.load(args.config).to_dict() if args.config else {}
+    flags = {"algo": args.algo, "arch": args.arch, "autoregressive": args.autoregressive,
+             "curriculum": args.curriculum, "total_steps": args.total_steps,
+             "workers": args.workers, "num_envs": args.num_envs, "seed": args.seed}
+    values.update({k: v for k, v in flags.items() if v is not None})
+    for item in args.set:
+        key, separator, text = item.partition("=")
+        if not separator:
+            raise BadInput(f"--set expects FIELD=VALUE, got {item!r}")
+        try:
+            values[key] = json.loads(text)
+        except json.JSONDecodeError:
+            values[key] = text  # a bare string
+    return TrainConfig.from_dict(values)
+
+
+def _train(args) -> int:
+    from bridgecraft.agents.train import train
+
+    try:
+        config = None if args.resume else _train_config(args)
+        if args.resume and (args.config or args.set):
+            raise ValueError("--resume continues the saved configuration; drop --config/--set")
+        if args.max_iterations is not None and args.max_iterations < 1:
+            raise ValueError(f"--max-iterations must be >= 1, got {args.max_iterations}")
+        summary = train(config, args.out, resume=args.resume, progress=not args.no_progress,
+                        max_iterations=args.max_iterations)
+    except ValueError as error:
+        raise BadInput(str(error)) from None
+    print(json.dumps(summary))
+    return 0
+
+
+def _evaluate(args) -> int:
+    from bridgecraft.agents.checkpoint import load_policy
+    from bridgecraft.agents.evaluate import evaluate
+
+    if args.episodes < 1:
+        raise BadInput(f"--episodes must be >= 1, got {args.episodes}")
+    try:
+        policy = load_policy(args.checkpoint)
+        scene, task = _scene_task_of(args.checkpoint)
+        figures = evaluate(policy, scene, task, cases=args.cases, episodes=args.episodes,
+                           seed=args.seed, deterministic=not args.stochastic)
+    except ValueError as error:
+        raise BadInput(str(error)) from None
+    figures["checkpoint"] = str(args.checkpoint)
+    if args.json:
+        print(json.dumps(figures))
+    else:
+        for key, value in figures.items():
+            print(f"{key:24s} {value}")
+    return 0
+
+
+def _scene_task_of(checkpoint: Path):
+    """The scene and task a policy was trained on (defaults for files that do not say)."""
+    from bridgecraft.agents.checkpoint import load
+    from bridgecraft.agents.train_config import TrainConfig
+
+    payload = load(checkpoint)
+    saved = payload.get("train_config") or payload.get("info", {}).get("train_config")
+    config = TrainConfig.from_dict(saved) if saved else TrainConfig()
+    return config.scene_config(), config.task_config()
+
+
+def _plot(args) -> int:
+    from bridgecraft.agents.plot import plot_runs
+
+    _check_paths((args.out, (".png",)))
+    try:
+        path = plot_runs(args.runs, args.out)
+    except (ValueError, OSError, KeyError) as error:
+        raise BadInput(str(error)) from None
+    print(path)
+    return 0
+
+
 def _bench(args) -> int:
+    if args.bench == "train":
+        from bridgecraft.bench import train_speed
+
+        figures = train_speed.run(end_to_end=not args.no_end_to_end)
+        print(json.dumps(figures) if args.json else
+              "\n".join(f"{k:28s} {v}" for k, v in figures.items()))
+        return 0
     from bridgecraft.bench import env_speed
 
     if args.seconds is not None and not args.seconds > 0:
@@ -145,7 +283,8 @@ def _bench(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        handler = {"design": _design, "demo": _demo, "bench": _bench}[args.command]
+        handler = {"design": _design, "demo": _demo, "bench": _bench, "train": _train,
+                   "evaluate": _evaluate, "plot": _plot}[args.command]
         return handler(args)
     except BadInput as error:
         print(f"bridgecraft: error: {error}", file=sys.stderr)

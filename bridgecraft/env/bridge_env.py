@@ -69,7 +69,7 @@ class BridgeEnv(gym.Env):
         self.case = case
         self.sim.reset(case.gap, case.center)
         self.step_count = 0
-        return self._observation(), {"gap": case.gap, "center": case.center,
+        return self.current_observation(), {"gap": case.gap, "center": case.center,
                                      "hard": case.is_hard(self.scene, self.task)}
 
     def step(self, action):
@@ -96,7 +96,20 @@ class BridgeEnv(gym.Env):
         }
         terminated = success and self.task.terminate_on_success
         truncated = self.step_count >= self.task.horizon
-        return self._observation(), terms.total, terminated, truncated, info
+        return self.current_observation(), terms.total, terminated, truncated, info
+
+    def get_state(self) -> dict:
+        """The episode in progress, for exact resumption (plain Python types)."""
+        return {"sim": self.sim.get_state(), "step_count": self.step_count,
+                "hard_case_prob": self.hard_case_prob,
+                "rng": self.np_random.bit_generator.state}
+
+    def set_state(self, state: dict) -> None:
+        self.sim.set_state(state["sim"])
+        self.case = Case(self.sim.gap, self.sim.center)
+        self.step_count = state["step_count"]
+        self.hard_case_prob = state["hard_case_prob"]
+        self.np_random.bit_generator.state = state["rng"]
 
     def encode(self, instruction: Instruction) -> np.ndarray:
         """The action that performs `instruction` (its values must lie on the grids)."""
@@ -118,5 +131,5 @@ class BridgeEnv(gym.Env):
             self._renderer.close()
             self._renderer = None
 
-    def _observation(self) -> np.ndarray:
+    def current_observation(self) -> np.ndarray:
         return observe(self.sim, self.step_count, self.task.horizon, self.task.reset_token)

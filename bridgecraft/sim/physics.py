@@ -126,6 +126,26 @@ class BridgeSim:
         mujoco.mj_kinematics(self.model, self.data)
         return PlaceResult(steps, False, 0.0, False, tuple(leaving))
 
+    # ------------------------------------------------------------------ state
+    def get_state(self) -> dict:
+        """Everything needed to continue bit-exactly (plain Python types, JSON-safe)."""
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
+        return {"gap": self.gap, "center": self.center, "active": self.active.tolist(),
+                "friction": self.model.geom_friction[self.ids.block_geoms, 0].tolist(),
+                "physics": state.tolist()}
+
+    def set_state(self, state: dict) -> None:
+        self.reset(state["gap"], state["center"])
+        self.model.geom_friction[self.ids.block_geoms, 0] = state["friction"]
+        for block, active in enumerate(state["active"]):
+            if active:
+                self._release(block)
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        mujoco.mj_setState(self.model, self.data, np.asarray(state["physics"]), spec)
+        mujoco.mj_kinematics(self.model, self.data)
+
     # ------------------------------------------------------------------ observation
     def block_poses(self) -> np.ndarray:
         """(N, 7): position xyz and orientation quaternion wxyz of every block."""

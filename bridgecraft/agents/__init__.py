@@ -1,0 +1,1 @@
+"""The learning agents (torch): attention blueprint policy, PPO, PPG, curriculum."""

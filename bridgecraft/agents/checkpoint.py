@@ -1,0 +1,64 @@
+"""Checkpoints that load with `torch.load(..., weights_only=True)`.
+
+A training checkpoint holds the policy, the optimisers, the curriculum, every environment's
+episode in progress and the RNG states: `--resume` continues bit-exactly. A model file
+(`save_model`) holds only what inference needs: the policy config and weights, plus a
+description.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import torch
+
+from bridgecraft.agents.policy import BlueprintPolicy, PolicyConfig
+from bridgecraft.env.observation import OBJECT_DIM
+
+FORMAT_VERSION = 1
+
+
+def atomic_save(payload: dict, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_suffix(path.suffix + ".tmp")
+    torch.save(payload, temporary)
+    os.replace(temporary, path)
+
+
+def load(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"checkpoint {path} does not exist")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # torch raises several types for corrupt or foreign files
+        raise ValueError(f"{path} is not a bridgecraft checkpoint: {error}") from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT_VERSION:
+        raise ValueError(f"{path} is not a bridgecraft checkpoint (format "
+                         f"{FORMAT_VERSION} expected)")
+    return payload
+
+
+def save_model(policy: BlueprintPolicy, path: Path, info: dict | None = None) -> None:
+    atomic_save({"format": FORMAT_VERSION, "policy_config": policy.config.to_dict(),
+                 "policy": policy.state_dict(), "info": info or {}}, path)
+
+
+def load_policy(path: str | Path, num_y: int | None = None, num_z: int | None = None,
+                num_angle: int | None = None) -> BlueprintPolicy:
+    """The policy of a model file or a training checkpoint, checked against the env's sizes."""
+    payload = load(path)
+    config = PolicyConfig(**payload["policy_config"])
+    if config.object_dim != OBJECT_DIM:
+        raise ValueError(f"checkpoint {path} was trained on {config.object_dim}-D object "
+                         f"tokens; this environment has {OBJECT_DIM}")
+    expected = {"num_y": num_y, "num_z": num_z, "num_angle": num_angle}
+    for name, value in expected.items():
+        if value is not None and getattr(config, name) != value:
+            raise ValueError(f"checkpoint {path} has {getattr(config, name)} {name[4:]} bins; "
+                             f"this environment has {value}")
+    policy = BlueprintPolicy(config)
+    policy.load_state_dict(payload["policy"])
+    policy.eval()
+    return policy

@@ -1,0 +1,80 @@
+"""Evaluate a policy on a fixed, seeded set of cases.
+
+Every case runs the full horizon; an episode succeeds when a bridge stands at its last step.
+Metrics: success rate; mean blocks in the valley at the end; over solved cases, the excess
+over the oracle's minimum for that gap, the share built with the minimum, and the flatness
+term R_flat; and the two emergent behaviours the paper shows, as rates per episode:
+*corrections* (a block already standing in the valley is placed again somewhere else in the
+valley) and *removals* (a block in the valley is sent back to staging by a reset action).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from bridgecraft.agents.policy import BlueprintPolicy
+from bridgecraft.config import SceneConfig, TaskConfig
+from bridgecraft.design import DesignError, min_blocks
+from bridgecraft.env import BridgeEnv, case_set
+from bridgecraft.env.tasks import Case
+
+
+def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
+                 task: TaskConfig, deterministic: bool = True, seed: int = 0) -> list[dict]:
+    """All cases in lockstep, the policy batched over them."""
+    torch.manual_seed(seed)
+    envs = [BridgeEnv(scene, task) for _ in cases]
+    obs = np.stack([env.reset(seed=seed + i, options={"gap": c.gap, "center": c.center})[0]
+                    for i, (env, c) in enumerate(zip(envs, cases))])
+    records = [{"gap": c.gap, "center": c.center, "return": 0.0, "corrections": 0,
+                "removals": 0} for c in cases]
+    for _ in range(task.horizon):
+        actions = policy.act(torch.from_numpy(obs), deterministic=deterministic)[0].numpy()
+        next_obs = []
+        for env, action, record in zip(envs, actions, records):
+            block = int(action[0])
+            was_in_valley = bool(env.sim.active[block])
+            observation, reward, _, _, info = env.step(action)
+            record["return"] += reward
+            if was_in_valley:
+                if info["reset_action"]:
+                    record["removals"] += 1
+                else:
+                    record["corrections"] += 1
+            record.update(success=info["success"], blocks_used=info["blocks_used"],
+                          flatness=info["reward_terms"]["flatness"])
+            next_obs.append(observation)
+        obs = np.stack(next_obs)
+    for record in records:
+        try:
+            record["min_blocks"] = min_blocks(record["gap"], record["center"], scene, task)
+        except DesignError:
+            record["min_blocks"] = None
+    return records
+
+
+def summarise(records: list[dict]) -> dict:
+    solved = [r for r in records if r["success"]]
+    excess = [r["blocks_used"] - r["min_blocks"] for r in solved if r["min_blocks"] is not None]
+    return {
+        "episodes": len(records),
+        "success_rate": len(solved) / len(records),
+        "mean_blocks_used": float(np.mean([r["blocks_used"] for r in records])),
+        "mean_excess_blocks": float(np.mean(excess)) if excess else None,
+        "minimal_material_rate": float(np.mean([e == 0 for e in excess])) if excess else None,
+        "mean_flatness": float(np.mean([r["flatness"] for r in solved])) if solved else None,
+        "mean_return": float(np.mean([r["return"] for r in records])),
+        "correction_rate": float(np.mean([r["corrections"] > 0 for r in records])),
+        "removal_rate": float(np.mean([r["removals"] > 0 for r in records])),
+    }
+
+
+def evaluate(policy: BlueprintPolicy, scene: SceneConfig | None = None,
+             task: TaskConfig | None = None, cases: str = "hard", episodes: int = 100,
+             seed: int = 0, deterministic: bool = True) -> dict:
+    scene = scene if scene is not None else SceneConfig()
+    task = task if task is not None else TaskConfig()
+    chosen = case_set(episodes, seed, scene, task, cases)
+    summary = summarise(run_episodes(policy, chosen, scene, task, deterministic, seed))
+    return {"cases": cases, "seed": seed, "deterministic": deterministic, **summary}

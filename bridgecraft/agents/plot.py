@@ -1,0 +1,83 @@
+"""Learning curves from run directories: hard-case success and episode return vs env steps.
+
+Runs with the same configuration apart from the seed form one curve: the mean over seeds,
+with a band of one standard deviation, on a common grid of env steps (each run's curve is
+smoothed with a moving average over `smooth` iterations and interpolated onto the grid).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+CURVES = (("hard_success_rate", "success rate on hard cases"),
+          ("episode_return", "mean episode return"))
+
+
+def run_label(run_dir: Path) -> str:
+    config = json.loads((run_dir / "config.json").read_text())
+    label = f"{config['algo'].upper()} {config['arch']}"
+    if config.get("autoregressive"):
+        label += " AR"
+    if not config.get("curriculum", True):
+        label += " w/o CL"
+    return label
+
+
+def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
+    path = run_dir / "progress.csv"
+    if not path.is_file():
+        raise ValueError(f"{run_dir} is not a run directory (no progress.csv)")
+    with path.open() as handle:
+        rows = list(csv.DictReader(handle))
+    if not rows:
+        raise ValueError(f"{path} has no rows yet")
+
+    def column(name):
+        return np.array([float(r[name]) if r.get(name) not in (None, "") else np.nan
+                         for r in rows])
+
+    return {"env_steps": column("env_steps"), **{key: column(key) for key, _ in CURVES}}
+
+
+def _smooth(values: np.ndarray, window: int) -> np.ndarray:
+    out = np.empty_like(values)
+    for i in range(len(values)):
+        chunk = values[max(0, i - window + 1): i + 1]
+        chunk = chunk[~np.isnan(chunk)]
+        out[i] = chunk.mean() if len(chunk) else np.nan
+    return out
+
+
+def plot_runs(run_dirs: list[Path], out: Path, smooth: int = 5) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups: dict[str, list[dict]] = defaultdict(list)
+    for run_dir in run_dirs:
+        groups[run_label(run_dir)].append(read_progress(run_dir))
+    figure, axes = plt.subplots(1, len(CURVES), figsize=(6 * len(CURVES), 4))
+    for axis, (key, title) in zip(axes, CURVES):
+        for label, runs in sorted(groups.items()):
+            end = min(r["env_steps"][-1] for r in runs)
+            grid = np.linspace(0, end, 200)
+            curves = np.stack([np.interp(grid, r["env_steps"], _smooth(r[key], smooth))
+                               for r in runs])
+            mean, std = np.nanmean(curves, axis=0), np.nanstd(curves, axis=0)
+            axis.plot(grid, mean, label=f"{label} ({len(runs)} seed{'s' * (len(runs) > 1)})")
+            axis.fill_between(grid, mean - std, mean + std, alpha=0.2)
+        axis.set_xlabel("env steps")
+        axis.set_title(title)
+        axis.grid(alpha=0.3)
+    axes[0].set_ylim(-0.02, 1.02)
+    axes[0].legend()
+    figure.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(out, dpi=120)
+    plt.close(figure)
+    return out

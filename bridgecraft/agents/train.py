@@ -1,0 +1,197 @@
+"""The training loop: collect, update (PPO or PPG), curriculum, log, checkpoint, resume.
+
+A run directory holds `config.json`, `progress.csv` (one row per iteration), TensorBoard
+events under `tb/`, `checkpoint.pt` (the latest, every `checkpoint_every` iterations and at
+the end) and `model.pt` (the final policy alone). `resume=True` restores everything from
+`checkpoint.pt` — policy, optimisers, curriculum, RNGs and every environment's episode in
+progress — and continues as if never stopped; rows logged after that checkpoint are dropped.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from bridgecraft.agents import checkpoint as ckpt
+from bridgecraft.agents.curriculum import NO_CURRICULUM_P, AdaptiveCurriculum, CurriculumConfig
+from bridgecraft.agents.policy import BlueprintPolicy, PolicyConfig
+from bridgecraft.agents.ppg import PPG
+from bridgecraft.agents.ppo import PPO
+from bridgecraft.agents.rollout import ParallelEnvs, collect, compute_gae
+from bridgecraft.agents.train_config import TrainConfig
+
+CHECKPOINT, MODEL, CONFIG, PROGRESS = "checkpoint.pt", "model.pt", "config.json", "progress.csv"
+
+
+def make_policy(config: TrainConfig) -> BlueprintPolicy:
+    task = config.task_config()
+    return BlueprintPolicy(PolicyConfig(
+        num_y=task.y_grid.count, num_z=task.z_grid.count, num_angle=task.angle_grid.count,
+        arch=config.arch, feature_dim=config.feature_dim, n_attention=config.n_attention,
+        autoregressive=config.autoregressive))
+
+
+def make_curriculum(config: TrainConfig) -> AdaptiveCurriculum:
+    fixed = None if config.curriculum else NO_CURRICULUM_P
+    return AdaptiveCurriculum(CurriculumConfig(fixed=fixed))
+
+
+EPISODE_KEYS = ("success", "return", "length", "blocks_used", "final_construction",
+                "final_success", "final_flatness", "final_material")
+
+
+def _episode_stats(episodes: list[dict]) -> dict:
+    """Means over the episodes that ended in this iteration ("" where there are none)."""
+    def mean(key, subset):
+        return float(np.mean([e[key] for e in subset])) if subset else ""
+
+    hard = [e for e in episodes if e["hard"]]
+    stats = {"episodes": len(episodes), "hard_success_rate": mean("success", hard)}
+    stats.update({f"episode_{key}": mean(key, episodes) for key in EPISODE_KEYS})
+    return stats
+
+
+class _Logger:
+    """progress.csv plus TensorBoard; on resume, drops rows after the resumed iteration."""
+
+    def __init__(self, run_dir: Path, resume_iteration: int | None):
+        self.path = run_dir / PROGRESS
+        self.rows: list[dict] = []
+        if resume_iteration is not None and self.path.exists():
+            with self.path.open() as handle:
+                self.rows = [r for r in csv.DictReader(handle)
+                             if int(r["iteration"]) <= resume_iteration]
+        self.fieldnames: list[str] | None = list(self.rows[0]) if self.rows else None
+        self._rewrite()
+        from torch.utils.tensorboard import SummaryWriter
+        self.writer = SummaryWriter(str(run_dir / "tb"), purge_step=(resume_iteration or 0) + 1)
+
+    def _rewrite(self) -> None:
+        with self.path.open("w", newline="") as handle:
+            if self.fieldnames:
+                writer = csv.DictWriter(handle, self.fieldnames, extrasaction="ignore")
+                writer.writeheader()
+                writer.writerows(self.rows)
+
+    def log(self, row: dict) -> None:
+        if self.fieldnames is None:
+            self.fieldnames = list(row)
+            self.rows.append(row)
+            self._rewrite()
+        else:
+            with self.path.open("a", newline="") as handle:
+                csv.DictWriter(handle, self.fieldnames, extrasaction="ignore").writerow(row)
+        for key, value in row.items():
+            if isinstance(value, (int, float)) and key not in ("iteration", "env_steps"):
+                self.writer.add_scalar(key, value, row["env_steps"])
+        self.writer.flush()
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+def train(config: TrainConfig, run_dir: str | Path, resume: bool = False,
+          progress: bool = True, max_iterations: int | None = None) -> dict:
+    """Train until config.total_steps; `max_iterations` stops early (benchmarks, tests)."""
+    run_dir = Path(run_dir)
+    if resume:
+        if not (run_dir / CHECKPOINT).is_file():
+            raise ValueError(f"--resume: no {CHECKPOINT} in {run_dir}")
+        saved = ckpt.load(run_dir / CHECKPOINT)
+        config = TrainConfig.from_dict(saved["train_config"])
+    else:
+        if (run_dir / CHECKPOINT).exists():
+            raise ValueError(f"{run_dir} already holds a run; pass --resume to continue it or "
+                             f"choose another --out")
+        run_dir.mkdir(parents=True, exist_ok=True)
+        config.save(run_dir / CONFIG)
+    torch.manual_seed(config.seed)
+    policy = make_policy(config)
+    algorithm = (PPG if config.algo == "ppg" else PPO)(config, policy)
+    curriculum = make_curriculum(config)
+    workers = config.workers if config.workers is not None else min(os.cpu_count() or 1,
+                                                                     config.num_envs)
+    envs = ParallelEnvs(config.num_envs, workers, config.scene_config(), config.task_config())
+    iteration, env_steps, wall_clock = 0, 0, 0.0
+    update_threads = os.cpu_count() or 1
+    try:
+        if resume:
+            policy.load_state_dict(saved["policy"])
+            algorithm.load_state_dict(saved["algorithm"])
+            curriculum.load_state_dict(saved["curriculum"])
+            torch.set_rng_state(saved["torch_rng"])
+            envs.set_state(saved["envs"])
+            iteration, env_steps = saved["iteration"], saved["env_steps"]
+            wall_clock = saved["wall_clock_s"]
+            obs = envs.observe()
+        else:
+            obs = envs.reset(config.seed)
+        envs.set_hard_case_prob(curriculum.p)
+        logger = _Logger(run_dir, iteration if resume else None)
+        bar = _progress_bar(config.total_steps, env_steps, progress)
+        while env_steps < config.total_steps and (max_iterations is None or
+                                                  iteration < max_iterations):
+            start = time.perf_counter()
+            torch.set_num_threads(1)  # the workers have the cores while collecting
+            rollout, obs, episodes, last_values = collect(envs, policy, obs, config.n_steps,
+                                                          config.gamma)
+            torch.set_num_threads(update_threads)
+            collected = time.perf_counter()
+            rollout.advantages, rollout.returns = compute_gae(
+                rollout.rewards, rollout.values, rollout.dones, last_values, config.gamma,
+                config.gae_lambda)
+            losses = algorithm.update(rollout)
+            updated = time.perf_counter()
+            curriculum.record(e["success"] for e in episodes)
+            p_used = curriculum.p
+            envs.set_hard_case_prob(curriculum.update())
+            iteration += 1
+            env_steps += config.batch_size
+            wall_clock += updated - start
+            row = {"iteration": iteration, "env_steps": env_steps,
+                   "wall_clock_s": round(wall_clock, 2), "hard_case_prob": p_used,
+                   "recent_success_rate": curriculum.success_rate or 0.0,
+                   **_episode_stats(episodes), **losses,
+                   "collect_env_steps_per_s": config.batch_size / (collected - start),
+                   "update_samples_per_s": losses["samples_trained"] / (updated - collected),
+                   "train_env_steps_per_s": config.batch_size / (updated - start)}
+            logger.log(row)
+            bar.update(config.batch_size)
+            bar.set_postfix(p=f"{p_used:.2f}", success=row["episode_success"],
+                            hard=row["hard_success_rate"])
+            last = env_steps >= config.total_steps or iteration == max_iterations
+            if iteration % config.checkpoint_every == 0 or last:
+                _save_checkpoint(run_dir, config, policy, algorithm, curriculum, envs,
+                                 iteration, env_steps, wall_clock)
+        bar.close()
+        logger.close()
+        ckpt.save_model(policy, run_dir / MODEL, {"train_config": config.to_dict(),
+                                                  "iteration": iteration,
+                                                  "env_steps": env_steps,
+                                                  "wall_clock_s": wall_clock})
+    finally:
+        envs.close()
+    return {"iteration": iteration, "env_steps": env_steps, "wall_clock_s": wall_clock,
+            "run_dir": str(run_dir)}
+
+
+def _save_checkpoint(run_dir, config, policy, algorithm, curriculum, envs, iteration,
+                     env_steps, wall_clock) -> None:
+    ckpt.atomic_save({
+        "format": ckpt.FORMAT_VERSION, "train_config": config.to_dict(),
+        "policy_config": policy.config.to_dict(), "policy": policy.state_dict(),
+        "algorithm": algorithm.state_dict(), "curriculum": curriculum.state_dict(),
+        "torch_rng": torch.get_rng_state(), "envs": envs.get_state(),
+        "iteration": iteration, "env_steps": env_steps, "wall_clock_s": wall_clock,
+    }, run_dir / CHECKPOINT)
+
+
+def _progress_bar(total: int, done: int, enabled: bool):
+    from tqdm import tqdm
+    return tqdm(total=total, initial=done, unit="step", unit_scale=True, disable=not enabled,
+                dynamic_ncols=True)

@@ -1,0 +1,104 @@
+"""Training hyperparameters: the paper's appendix where it gives them, documented otherwise.
+
+A TrainConfig is plain data: it round-trips through JSON (`--config FILE` on the CLI, and
+`config.json` in every run directory), and any field can be overridden from the CLI.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Literal
+
+from bridgecraft.config import SceneConfig, TaskConfig, override
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    algo: Literal["ppg", "ppo"] = "ppg"
+    arch: Literal["shared", "dual"] = "shared"
+    autoregressive: bool = False  # target bins conditioned on the chosen block
+    curriculum: bool = True  # False: hard cases with fixed probability 0.91
+    total_steps: int = 20_000_000  # the paper's budget
+    seed: int = 0
+
+    # Appendix table.
+    num_envs: int = 32  # the paper's "#workers": parallel environments
+    n_steps: int = 1024  # per environment and iteration
+    n_minibatches: int = 32
+    n_epochs: int = 10
+    entropy_coef: float = 0.01
+    gae_lambda: float = 0.95
+    clip: float = 0.2
+    lr: float = 2.5e-4
+    beta_clone: float = 3.0
+    gamma: float = 0.97
+    feature_dim: int = 64
+    n_attention: int = 3
+
+    # Not in the appendix: the original code's values (Adam eps, gradient clip, value
+    # coefficient, one policy iteration per auxiliary phase) and PPG's paper (6 aux epochs).
+    adam_eps: float = 1e-5
+    max_grad_norm: float = 0.5
+    vf_coef: float = 0.5
+    ppg_policy_iterations: int = 1  # N_pi: policy iterations between auxiliary phases
+    ppg_aux_epochs: int = 6
+
+    # Machinery.
+    workers: int | None = None  # rollout processes; None: one per core
+    checkpoint_every: int = 5  # iterations
+    scene: dict = field(default_factory=dict)  # SceneConfig overrides
+    task: dict = field(default_factory=dict)  # TaskConfig overrides
+
+    def __post_init__(self) -> None:
+        if self.algo not in ("ppg", "ppo"):
+            raise ValueError(f"algo must be 'ppg' or 'ppo', got {self.algo!r}")
+        if self.arch not in ("shared", "dual"):
+            raise ValueError(f"arch must be 'shared' or 'dual', got {self.arch!r}")
+        positive = ("total_steps", "num_envs", "n_steps", "n_minibatches", "n_epochs",
+                    "feature_dim", "n_attention", "ppg_policy_iterations", "ppg_aux_epochs",
+                    "checkpoint_every")
+        for name in positive:
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.batch_size % self.n_minibatches:
+            raise ValueError(f"num_envs * n_steps ({self.batch_size}) must be divisible by "
+                             f"n_minibatches ({self.n_minibatches})")
+        if not 0 < self.gamma <= 1 or not 0 <= self.gae_lambda <= 1:
+            raise ValueError(f"gamma must be in (0, 1] and gae_lambda in [0, 1], got "
+                             f"{self.gamma}, {self.gae_lambda}")
+        self.scene_config()  # unknown or invalid overrides fail here, not mid-run
+        self.task_config()
+
+    @property
+    def batch_size(self) -> int:
+        return self.num_envs * self.n_steps
+
+    def scene_config(self) -> SceneConfig:
+        return override(SceneConfig(), **self.scene)
+
+    def task_config(self) -> TaskConfig:
+        return override(TaskConfig(), **self.task)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict) -> TrainConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown training option(s) {unknown}; valid: {sorted(known)}")
+        return cls(**values)
+
+    def save(self, path: Path) -> None:
+        path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+
+    @classmethod
+    def load(cls, path: Path) -> TrainConfig:
+        try:
+            values = json.loads(Path(path).read_text())
+        except (OSError, json.JSONDecodeError) as error:
+            raise ValueError(f"cannot read training config {path}: {error}") from error
+        return cls.from_dict(values)
