@@ -95,9 +95,10 @@ class _Logger:
         self.writer.close()
 
 
-def train(config: TrainConfig, run_dir: str | Path, resume: bool = False,
+def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
           progress: bool = True, max_iterations: int | None = None) -> dict:
-    """Train until config.total_steps; `max_iterations` stops early (benchmarks, tests)."""
+    """Train until config.total_steps, or until `max_iterations` iterations in all. With
+    `resume`, `config` is ignored: the run continues with the configuration it was saved with."""
     run_dir = Path(run_dir)
     if resume:
         if not (run_dir / CHECKPOINT).is_file():

@@ -1,0 +1,168 @@
+"""Unit tests with numbers: GAE, clipped loss, KL/clone loss, masks, factored log-probs,
+architectures, curriculum."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from bridgecraft.agents.curriculum import AdaptiveCurriculum, CurriculumConfig
+from bridgecraft.agents.policy import BlueprintPolicy, FactoredDistribution, PolicyConfig
+from bridgecraft.agents.ppg import clone_loss
+from bridgecraft.agents.ppo import clipped_surrogate_loss
+from bridgecraft.agents.rollout import compute_gae
+from bridgecraft.env import BridgeEnv
+
+SMALL = PolicyConfig(num_y=3, num_z=2, num_angle=2)
+
+
+def env_obs(batch=4, seed=0):
+    env = BridgeEnv()
+    return torch.from_numpy(np.stack([env.reset(seed=seed + i)[0] for i in range(batch)]))
+
+
+def test_gae_hand_computed():
+    # One env, three steps, the episode ends after step 1 (index 1).
+    rewards = torch.tensor([[1.0], [0.0], [2.0]])
+    values = torch.tensor([[0.5], [1.0], [0.2]])
+    dones = torch.tensor([[0.0], [1.0], [0.0]])
+    last = torch.tensor([0.4])
+    gamma, lam = 0.9, 0.8
+    advantages, returns = compute_gae(rewards, values, dones, last, gamma, lam)
+    d2 = 2.0 + 0.9 * 0.4 - 0.2  # 2.16
+    d1 = 0.0 - 1.0  # episode ends: no bootstrap
+    d0 = 1.0 + 0.9 * 1.0 - 0.5  # 1.4
+    a2, a1 = d2, d1
+    a0 = d0 + gamma * lam * a1  # 1.4 - 0.72 = 0.68
+    torch.testing.assert_close(advantages[:, 0], torch.tensor([a0, a1, a2]))
+    torch.testing.assert_close(returns, advantages + values)
+
+
+def test_clipped_loss_numbers():
+    old = torch.zeros(3)
+    new = torch.log(torch.tensor([1.5, 0.5, 1.1]))
+    adv = torch.tensor([1.0, 1.0, -2.0])
+    loss, clip_fraction = clipped_surrogate_loss(new, old, adv, clip=0.2)
+    # min(1.5, 1.2) = 1.2; min(0.5, 0.8) = 0.5; min(-2.2, -2.2) = -2.2
+    assert loss.item() == pytest.approx(-(1.2 + 0.5 - 2.2) / 3)
+    assert clip_fraction.item() == pytest.approx(2 / 3)
+
+
+def brute_force_joint(dist: FactoredDistribution, row: int) -> dict:
+    """Enumerate every (object, y, z, angle) and its probability."""
+    m = dist.object_log_probs.shape[1]
+    sizes = [b.shape[-1] for b in dist.bin_log_probs]
+    joint = {}
+    for combo in itertools.product(range(m), *(range(s) for s in sizes)):
+        action = torch.tensor([combo])
+        joint[combo] = dist_row(dist, row).log_prob(action).exp().item()
+    return joint
+
+
+def dist_row(dist, row):
+    return FactoredDistribution(dist.object_log_probs[row:row + 1],
+                                [b[row:row + 1] for b in dist.bin_log_probs])
+
+
+@pytest.mark.parametrize("autoregressive", [False, True])
+def test_factored_log_prob_entropy_and_kl_are_exact(autoregressive):
+    torch.manual_seed(0)
+    m = 4
+    bins = [3, 2, 2]
+    width = m if autoregressive else 1
+
+    def random_dist():
+        return FactoredDistribution(torch.randn(1, m) * 2,
+                                    [torch.randn(1, width, n) * 2 for n in bins])
+
+    p, q = random_dist(), random_dist()
+    joint_p, joint_q = brute_force_joint(p, 0), brute_force_joint(q, 0)
+    assert sum(joint_p.values()) == pytest.approx(1.0, abs=1e-5)
+    entropy = -sum(v * math.log(v) for v in joint_p.values())
+    kl = sum(v * (math.log(v) - math.log(joint_q[k])) for k, v in joint_p.items())
+    assert p.entropy().item() == pytest.approx(entropy, rel=1e-4)
+    assert q.kl_from(p).item() == pytest.approx(kl, rel=1e-4)
+    assert clone_loss(p, p).item() == pytest.approx(0.0, abs=1e-6)
+    # log_prob = object log-prob + the bins' log-probs given the object
+    action = torch.tensor([[2, 1, 0, 1]])
+    row = 2 if autoregressive else 0
+    expected = (p.object_log_probs[0, 2] + p.bin_log_probs[0][0, row, 1]
+                + p.bin_log_probs[1][0, row, 0] + p.bin_log_probs[2][0, row, 1])
+    assert p.log_prob(action).item() == pytest.approx(expected.item())
+
+
+@pytest.mark.parametrize("autoregressive", [False, True])
+def test_cliffs_are_never_sampled(autoregressive):
+    torch.manual_seed(0)
+    policy = BlueprintPolicy(PolicyConfig(141, 61, 13, autoregressive=autoregressive))
+    with torch.no_grad():  # push the cliff logits up: the mask must still win
+        policy.policy_head.object_logit.bias.fill_(50.0)
+    obs = env_obs(8).repeat(64, 1, 1)
+    actions = policy.act(obs)[0]
+    assert actions[:, 0].max().item() < 7
+    distribution = policy(obs)[0]
+    assert distribution.object_probs[:, 7:].max().item() == 0.0
+
+
+def test_shared_and_dual_architectures():
+    shared = BlueprintPolicy(PolicyConfig(141, 61, 13, arch="shared"))
+    dual = BlueprintPolicy(PolicyConfig(141, 61, 13, arch="dual"))
+    obs = env_obs(3)
+    distribution, value, aux = shared(obs)
+    assert value.shape == (3,) and aux is None
+    distribution, value, aux = dual(obs)
+    assert value.shape == (3,) and aux.shape == (3,)
+    count = lambda module: sum(p.numel() for p in module.parameters())  # noqa: E731
+    assert count(dual) > 1.7 * count(shared)  # a second extractor
+    # The value of the dual net does not depend on the policy extractor.
+    before = dual.value(obs)
+    with torch.no_grad():
+        for p in dual.extractor.parameters():
+            p.add_(1.0)
+    torch.testing.assert_close(dual.value(obs), before)
+
+
+def test_any_number_of_objects_with_padding():
+    torch.manual_seed(0)
+    policy = BlueprintPolicy(PolicyConfig(141, 61, 13, autoregressive=True))
+    obs = env_obs(2)
+    padded = torch.cat([obs, torch.randn(2, 3, 14)], dim=1)  # three padding tokens
+    valid = torch.ones(2, 12, dtype=torch.bool)
+    valid[:, 9:] = False
+    d1, v1, _ = policy(obs)
+    d2, v2, _ = policy(padded, valid)
+    torch.testing.assert_close(v1, v2)
+    torch.testing.assert_close(d1.object_log_probs, d2.object_log_probs[:, :9])
+    assert d2.object_probs[:, 9:].max().item() == 0.0
+    # More blocks than the default 7 also run (a policy can be tried on other N).
+    many = torch.cat([obs[:, :7]] * 2 + [obs[:, 7:]], dim=1)
+    assert policy.act(many)[0].shape == (2, 4)
+
+
+def test_wrong_token_size_is_refused():
+    policy = BlueprintPolicy(SMALL)
+    with pytest.raises(ValueError, match="13 features; this policy was built for 14"):
+        policy(torch.zeros(1, 9, 13))
+
+
+def test_curriculum_rules():
+    curriculum = AdaptiveCurriculum()
+    assert curriculum.p == 0.01
+    curriculum.record([True] * 7 + [False] * 3)  # 0.7 > 0.6
+    assert curriculum.update() == pytest.approx(0.11)
+    curriculum.record([False] * 100)  # window of 100: now 0.0 < 0.3
+    assert curriculum.update() == pytest.approx(0.01)
+    assert curriculum.update() == pytest.approx(0.01)  # clipped at the minimum
+    curriculum.record([True] * 100)
+    for _ in range(20):
+        curriculum.update()
+    assert curriculum.p == 1.0
+    curriculum.record([True] * 45 + [False] * 55)  # 0.45: stays
+    assert curriculum.update() == 1.0
+    fixed = AdaptiveCurriculum(CurriculumConfig(fixed=0.91))
+    fixed.record([True] * 100)
+    assert fixed.update() == 0.91
+    with pytest.raises(ValueError, match="fixed p must be in"):
+        CurriculumConfig(fixed=2.0)

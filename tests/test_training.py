@@ -1,0 +1,188 @@
+"""Training machinery: bootstrap at the time limit, worker-independence, checkpoints,
+exact resume, the learning test, bad input and the CLI."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+from bridgecraft.agents.checkpoint import load_policy, save_model
+from bridgecraft.agents.evaluate import evaluate
+from bridgecraft.agents.rollout import ParallelEnvs, collect
+from bridgecraft.agents.train import make_policy, train
+from bridgecraft.agents.train_config import TrainConfig
+from bridgecraft.config import TaskConfig
+
+TINY = dict(num_envs=4, n_steps=8, n_minibatches=2, n_epochs=1, ppg_aux_epochs=1,
+            checkpoint_every=1, workers=0, total_steps=10**9)
+TIMING = ("wall_clock_s", "collect_env_steps_per_s", "update_samples_per_s",
+          "train_env_steps_per_s")
+
+
+class ConstantValuePolicy:
+    """Always the reset action for block 0, value 2.0."""
+
+    def act(self, obs):
+        n = obs.shape[0]
+        actions = torch.tensor([[0, 0, 20, 6]]).repeat(n, 1)  # y = -0.35: outside the valley
+        return actions, torch.zeros(n), torch.full((n,), 2.0)
+
+    def value(self, obs):
+        return torch.full((obs.shape[0],), 2.0)
+
+
+def test_time_limit_bootstraps_from_the_last_state():
+    task = TaskConfig(horizon=3)
+    envs = ParallelEnvs(2, 0, task=task)
+    obs = envs.reset(0)
+    rollout, _, episodes, _ = collect(envs, ConstantValuePolicy(), obs, 7, gamma=0.9)
+    expected = torch.tensor([0, 0, 1.8, 0, 0, 1.8, 0]).repeat(2, 1).T  # gamma * V at t = T
+    torch.testing.assert_close(rollout.rewards, expected)
+    torch.testing.assert_close(rollout.dones, (expected > 0).float())
+    assert len(episodes) == 4 and all(e["length"] == 3 for e in episodes)
+
+
+def test_experience_does_not_depend_on_worker_count():
+    torch.manual_seed(0)
+    policy = make_policy(TrainConfig())
+    results = []
+    for workers in (0, 2):
+        envs = ParallelEnvs(4, workers)
+        torch.manual_seed(1)
+        rollout = collect(envs, policy, envs.reset(7), 5, 0.97)[0]
+        envs.close()
+        results.append(rollout)
+    torch.testing.assert_close(results[0].obs, results[1].obs)
+    torch.testing.assert_close(results[0].rewards, results[1].rewards)
+
+
+def test_model_save_load_gives_identical_outputs(tmp_path):
+    torch.manual_seed(0)
+    policy = make_policy(TrainConfig(autoregressive=True))
+    save_model(policy, tmp_path / "m.pt")
+    loaded = load_policy(tmp_path / "m.pt", 141, 61, 13)
+    obs = torch.from_numpy(np.stack([ParallelEnvs(1, 0).reset(s)[0] for s in range(3)]))
+    d1, v1, _ = policy(obs)
+    d2, v2, _ = loaded(obs)
+    torch.testing.assert_close(v1, v2)
+    torch.testing.assert_close(d1.object_log_probs, d2.object_log_probs)
+    torch.load(tmp_path / "m.pt", weights_only=True)  # plain tensors and containers only
+
+
+def progress_rows(run_dir):
+    with open(run_dir / "progress.csv") as handle:
+        return [{k: v for k, v in row.items() if k not in TIMING}
+                for row in csv.DictReader(handle)]
+
+
+@pytest.mark.parametrize("algo, workers", [("ppg", 0), ("ppo", 2)])
+def test_resume_continues_exactly(tmp_path, algo, workers):
+    config = TrainConfig(algo=algo, **{**TINY, "workers": workers})
+    straight, resumed = tmp_path / "straight", tmp_path / "resumed"
+    train(config, straight, progress=False, max_iterations=4)
+    train(config, resumed, progress=False, max_iterations=2)
+    saved = torch.load(resumed / "checkpoint.pt", weights_only=True)
+    assert saved["iteration"] == 2 and saved["env_steps"] == 64
+    summary = train(None, resumed, resume=True, progress=False, max_iterations=4)
+    assert summary["iteration"] == 4 and summary["env_steps"] == 128
+    assert progress_rows(straight) == progress_rows(resumed)
+    a = torch.load(straight / "checkpoint.pt", weights_only=True)
+    b = torch.load(resumed / "checkpoint.pt", weights_only=True)
+    for key in a["policy"]:
+        torch.testing.assert_close(a["policy"][key], b["policy"][key], rtol=0, atol=0)
+    assert a["curriculum"] == b["curriculum"]
+
+
+def test_new_run_refuses_an_existing_one(tmp_path):
+    config = TrainConfig(**TINY)
+    train(config, tmp_path, progress=False, max_iterations=1)
+    with pytest.raises(ValueError, match="already holds a run"):
+        train(config, tmp_path, progress=False, max_iterations=1)
+
+
+def test_bad_training_input():
+    with pytest.raises(ValueError, match="algo must be 'ppg' or 'ppo', got 'a2c'"):
+        TrainConfig(algo="a2c")
+    with pytest.raises(ValueError, match="unknown training option"):
+        TrainConfig.from_dict({"learning_rate": 1.0})
+    with pytest.raises(ValueError, match="unknown TaskConfig field"):
+        TrainConfig(task={"horizon_steps": 3})
+    with pytest.raises(ValueError, match="does not exist"):
+        load_policy("/nonexistent/model.pt")
+
+
+def test_checkpoint_of_another_observation_size_is_refused(tmp_path):
+    payload = {"format": 1, "policy_config": {"num_y": 141, "num_z": 61, "num_angle": 13,
+                                              "object_dim": 17}, "policy": {}}
+    torch.save(payload, tmp_path / "other.pt")
+    with pytest.raises(ValueError, match="17-D object tokens; this environment has 14"):
+        load_policy(tmp_path / "other.pt")
+    (tmp_path / "junk.pt").write_text("not a checkpoint")
+    with pytest.raises(ValueError, match="is not a bridgecraft checkpoint"):
+        load_policy(tmp_path / "junk.pt")
+
+
+NARROW = {"min_gap": 0.5, "max_gap": 0.75, "hard_gap": 0.7, "horizon": 4}
+
+
+@pytest.mark.slow
+def test_ppg_learns_narrow_gaps(tmp_path):
+    """From scratch, ~70 s on 2 cores: one block bridges every gap of [0.5 l, 0.75 l]."""
+    config = TrainConfig(algo="ppg", num_envs=16, n_steps=32, n_minibatches=4, n_epochs=4,
+                         lr=1e-3, curriculum=False, task=NARROW, seed=0, workers=2,
+                         total_steps=60 * 16 * 32, checkpoint_every=100)
+    untrained = evaluate(make_policy(config), config.scene_config(), config.task_config(),
+                         cases="all", episodes=50, seed=123)
+    train(config, tmp_path, progress=False)
+    trained = evaluate(load_policy(tmp_path / "model.pt"), config.scene_config(),
+                       config.task_config(), cases="all", episodes=50, seed=123)
+    assert trained["success_rate"] >= 0.5, trained
+    assert trained["success_rate"] >= untrained["success_rate"] + 0.4
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "bridgecraft.cli", *args],
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_cli_train_evaluate_design_plot(tmp_path):
+    run = tmp_path / "run"
+    sets = [f"--set={k}={json.dumps(v)}" for k, v in TINY.items() if k != "workers"]
+    result = run_cli("train", "--algo", "ppo", "--arch", "dual", "--out", str(run),
+                     "--max-iterations", "2", "--workers", "0", "--no-progress", *sets)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["iteration"] == 2
+    assert json.loads((run / "config.json").read_text())["arch"] == "dual"
+    evaluation = run_cli("evaluate", "--checkpoint", str(run / "model.pt"), "--episodes", "3",
+                         "--json")
+    figures = json.loads(evaluation.stdout)
+    for key in ("episodes", "success_rate", "mean_blocks_used", "mean_excess_blocks",
+                "mean_flatness"):
+        assert key in figures
+    assert figures["episodes"] == 3
+    design = run_cli("design", "--width", "0.2", "--designer", "policy", "--checkpoint",
+                     str(run / "checkpoint.pt"), "--json")
+    assert design.returncode == 0, design.stderr
+    out = json.loads(design.stdout)
+    assert out["designer"] == "policy" and len(out["instructions"]) == 30
+    plot = run_cli("plot", str(run), "--out", str(tmp_path / "curves.png"))
+    assert plot.returncode == 0, plot.stderr
+    assert (tmp_path / "curves.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("args, message", [
+    (["train", "--algo", "a2c", "--out", "x"], "invalid choice: 'a2c'"),
+    (["train", "--out", "/tmp/none-such-run", "--resume"], "no checkpoint.pt in"),
+    (["train", "--out", "x", "--set", "n_epochs"], "--set expects FIELD=VALUE"),
+    (["train", "--out", "x", "--set", "epochs=3"], "unknown training option(s) ['epochs']"),
+    (["evaluate", "--checkpoint", "/none/model.pt"], "does not exist"),
+    (["design", "--width", "0.2", "--designer", "policy"], "needs --checkpoint"),
+])
+def test_cli_bad_training_input(args, message):
+    result = run_cli(*args)
+    assert result.returncode == 2
+    assert message in result.stderr and "Traceback" not in result.stderr
