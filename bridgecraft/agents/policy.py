@@ -65,16 +65,16 @@ def mlp(sizes: list[int]) -> nn.Sequential:
 class AttentionBlock(nn.Module):
     def __init__(self, dim: int):
         super().__init__()
-        self.query, self.key, self.value = (nn.Linear(dim, dim) for _ in range(3))
+        self.qkv = nn.Linear(dim, 3 * dim)  # the q, k and v projections in one matmul
         self.out = nn.Linear(dim, dim)
         self.norm_attention = nn.LayerNorm(dim)
         self.feed_forward = mlp([dim, dim, dim])  # the paper gives no width; dim is cheapest
         self.norm_feed_forward = nn.LayerNorm(dim)
 
     def forward(self, x: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        scores = self.query(x) @ self.key(x).transpose(1, 2) / math.sqrt(x.shape[-1])
-        scores = scores.masked_fill(~valid[:, None, :], MASKED_LOGIT)
-        attended = self.out(torch.softmax(scores, dim=-1) @ self.value(x))
+        query, key, value = self.qkv(x).chunk(3, dim=-1)
+        attended = self.out(F.scaled_dot_product_attention(query, key, value,
+                                                           attn_mask=valid[:, None, :]))
         x = self.norm_attention(x + attended)
         return self.norm_feed_forward(x + self.feed_forward(x))
 
