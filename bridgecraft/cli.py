@@ -212,36 +212,28 @@ def _train(args) -> int:
 
 
 def _evaluate(args) -> int:
-    from bridgecraft.agents.checkpoint import load_policy
+    from bridgecraft.agents.checkpoint import load_policy_and_tasks
     from bridgecraft.agents.evaluate import evaluate
 
     if args.episodes < 1:
         raise BadInput(f"--episodes must be >= 1, got {args.episodes}")
     try:
-        policy = load_policy(args.checkpoint)
-        scene, task = _scene_task_of(args.checkpoint)
+        policy, scene, task = load_policy_and_tasks(args.checkpoint)
         figures = evaluate(policy, scene, task, cases=args.cases, episodes=args.episodes,
                            seed=args.seed, deterministic=not args.stochastic)
     except ValueError as error:
         raise BadInput(str(error)) from None
     figures["checkpoint"] = str(args.checkpoint)
-    if args.json:
-        print(json.dumps(figures))
-    else:
-        for key, value in figures.items():
-            print(f"{key:24s} {value}")
+    _print_figures(figures, args.json)
     return 0
 
 
-def _scene_task_of(checkpoint: Path):
-    """The scene and task a policy was trained on (defaults for files that do not say)."""
-    from bridgecraft.agents.checkpoint import load
-    from bridgecraft.agents.train_config import TrainConfig
-
-    payload = load(checkpoint)
-    saved = payload.get("train_config") or payload.get("info", {}).get("train_config")
-    config = TrainConfig.from_dict(saved) if saved else TrainConfig()
-    return config.scene_config(), config.task_config()
+def _print_figures(figures: dict, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(figures))
+    else:
+        for key, value in figures.items():
+            print(f"{key:28s} {value}")
 
 
 def _plot(args) -> int:
@@ -260,9 +252,7 @@ def _bench(args) -> int:
     if args.bench == "train":
         from bridgecraft.bench import train_speed
 
-        figures = train_speed.run(end_to_end=not args.no_end_to_end)
-        print(json.dumps(figures) if args.json else
-              "\n".join(f"{k:28s} {v}" for k, v in figures.items()))
+        _print_figures(train_speed.run(end_to_end=not args.no_end_to_end), args.json)
         return 0
     from bridgecraft.bench import env_speed
 
@@ -272,11 +262,7 @@ def _bench(args) -> int:
         raise BadInput(f"--workers must be >= 1, got {args.workers}")
     figures = env_speed.run(seconds=args.seconds or env_speed.DEFAULT_SECONDS,
                             workers=args.workers)
-    if args.json:
-        print(json.dumps(figures))
-    else:
-        for key, value in figures.items():
-            print(f"{key:28s} {value}")
+    _print_figures(figures, args.json)
     return 0
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import torch
 
 from bridgecraft.agents.policy import BlueprintPolicy, PolicyConfig
+from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.env.observation import OBJECT_DIM
 
 FORMAT_VERSION = 1
@@ -48,7 +49,21 @@ def save_model(policy: BlueprintPolicy, path: Path, info: dict | None = None) ->
 def load_policy(path: str | Path, num_y: int | None = None, num_z: int | None = None,
                 num_angle: int | None = None) -> BlueprintPolicy:
     """The policy of a model file or a training checkpoint, checked against the env's sizes."""
+    return _policy_from(load(path), path, num_y, num_z, num_angle)
+
+
+def load_policy_and_tasks(path: str | Path) -> tuple[BlueprintPolicy, SceneConfig, TaskConfig]:
+    """The policy and the scene and task it was trained on (defaults if the file does not
+    say)."""
+    from bridgecraft.agents.train_config import TrainConfig
+
     payload = load(path)
+    saved = payload.get("train_config") or payload.get("info", {}).get("train_config")
+    config = TrainConfig.from_dict(saved) if saved else TrainConfig()
+    return _policy_from(payload, path), config.scene_config(), config.task_config()
+
+
+def _policy_from(payload: dict, path, num_y=None, num_z=None, num_angle=None):
     config = PolicyConfig(**payload["policy_config"])
     if config.object_dim != OBJECT_DIM:
         raise ValueError(f"checkpoint {path} was trained on {config.object_dim}-D object "

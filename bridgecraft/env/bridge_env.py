@@ -67,7 +67,8 @@ class BridgeEnv(gym.Env):
         if "center" in options:
             case = Case(case.gap, float(options["center"]))
         self.case = case
-        self.sim.reset(case.gap, case.center)
+        # The simulator's seed draws per-block friction when SceneConfig.friction_noise > 0.
+        self.sim.reset(case.gap, case.center, seed=int(self.np_random.integers(2**31)))
         self.step_count = 0
         return self.current_observation(), {"gap": case.gap, "center": case.center,
                                      "hard": case.is_hard(self.scene, self.task)}

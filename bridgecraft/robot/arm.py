@@ -1,0 +1,150 @@
+"""The simulated arm: motion primitives under physics (joint paths, straight lines, grip).
+
+Everything here moves the arm by setting its position actuators' targets and stepping the
+physics; nothing is teleported. Frames for a video are captured as it goes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from bridgecraft.config import SceneConfig
+from bridgecraft.robot.ik import ArmIK, grasp_frame
+from bridgecraft.robot.planner import CollisionChecker, HeldBlock, plan, time_parametrise
+from bridgecraft.robot.scene import FINGER_CLOSED, FINGER_OPEN, build_robot_scene
+
+HOME_GRASP_POSITION = np.array([0.30, 0.0, 0.40])  # grasp frame above the staging row
+LINE_STEP = 0.005  # m between IK waypoints of a straight-line move
+LINE_SPEED = 0.08  # m/s along straight lines
+GRIP_SECONDS = 0.6
+SETTLE_SECONDS = 0.3  # after a move, for the tracking error to decay
+VIDEO_EVERY = 0.1  # s of simulated time between video frames
+TOP_DOWN = np.array([0.0, 0.0, -1.0])
+
+
+def grasp_rotation(approach: np.ndarray, closing: np.ndarray) -> np.ndarray:
+    """Rotation of the grasp frame with z along `approach` and x along `closing`."""
+    z = approach / np.linalg.norm(approach)
+    x = closing - (closing @ z) * z
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+class MotionError(RuntimeError):
+    """A move could not be found (no IK solution, no path): reported, never a crash."""
+
+
+@dataclass
+class MotionLog:
+    planning_times: list[float] = field(default_factory=list)
+    frames: list[np.ndarray] = field(default_factory=list)
+
+
+class Arm:
+    def __init__(self, scene: SceneConfig, gap: float, center: float = 0.0, seed: int = 0,
+                 record: bool = False):
+        self.scene = scene
+        self.model, self.ids = build_robot_scene(scene, gap, center)
+        self.data = mujoco.MjData(self.model)
+        self.ik = ArmIK(self.model, self.ids, seed)
+        self.checker = CollisionChecker(self.model, self.ids)
+        self.seed = seed
+        self.log = MotionLog()
+        self.held: HeldBlock | None = None
+        joints = self.ids.arm_joints
+        limited = self.model.jnt_limited[joints].astype(bool)
+        self.low = np.where(limited, self.model.jnt_range[joints, 0], -np.inf)
+        self.high = np.where(limited, self.model.jnt_range[joints, 1], np.inf)
+        self._renderer = None
+        if record:
+            self._renderer = mujoco.Renderer(self.model, 480, 640)
+        self._next_frame = 0.0
+        home = self.ik.solve(HOME_GRASP_POSITION, grasp_rotation(TOP_DOWN, np.array([0, 1.0, 0])),
+                             np.array([0, np.pi, np.pi, 0, np.pi, 0]))
+        if home.qpos is None:
+            raise MotionError("no IK solution for the home pose")
+        self.home = home.qpos
+        self.data.qpos[self.ids.arm_qpos] = self.home
+        self.data.ctrl[self.ids.arm_actuators] = self.home
+        self.data.qpos[self.ids.finger_qpos] = FINGER_OPEN
+        self.data.ctrl[self.ids.finger_actuators] = FINGER_OPEN
+        mujoco.mj_forward(self.model, self.data)
+        self.wait(0.5)
+
+    # ------------------------------------------------------------------ physics
+    @property
+    def q(self) -> np.ndarray:
+        return self.data.qpos[self.ids.arm_qpos].copy()
+
+    def _step(self, arm_target: np.ndarray | None = None) -> None:
+        if arm_target is not None:
+            self.data.ctrl[self.ids.arm_actuators] = arm_target
+        mujoco.mj_step(self.model, self.data)
+        if self._renderer is not None and self.data.time >= self._next_frame:
+            self._renderer.update_scene(self.data, camera="overview")
+            self.log.frames.append(self._renderer.render().copy())
+            self._next_frame = self.data.time + VIDEO_EVERY
+
+    def wait(self, seconds: float) -> None:
+        for _ in range(round(seconds / self.model.opt.timestep)):
+            self._step()
+
+    def follow(self, trajectory: np.ndarray) -> None:
+        for target in trajectory:
+            self._step(target)
+        self.wait(SETTLE_SECONDS)
+
+    def grip(self, close: bool) -> None:
+        self.data.ctrl[self.ids.finger_actuators] = FINGER_CLOSED if close else FINGER_OPEN
+        self.wait(GRIP_SECONDS)
+
+    def grasp_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        mujoco.mj_kinematics(self.model, self.data)
+        return grasp_frame(self.model, self.data, self.ids)
+
+    # ------------------------------------------------------------------ moves
+    def solve(self, position: np.ndarray, rotation: np.ndarray,
+              seed: np.ndarray | None = None) -> np.ndarray:
+        """An IK solution that is also collision-free, or MotionError."""
+        self.checker.sync(self.data, self.held)
+        seeds = [self.q if seed is None else seed, self.home]
+        for attempt in range(6):
+            start = seeds[attempt] if attempt < len(seeds) else self.q
+            result = self.ik.solve(position, rotation, start, restarts=0 if attempt < 2 else 8)
+            if result.qpos is not None and self.checker.valid(result.qpos):
+                return result.qpos
+        raise MotionError(f"no collision-free IK solution for the grasp frame at "
+                          f"{np.round(position, 3).tolist()}")
+
+    def move_to(self, goal: np.ndarray) -> None:
+        """Collision-free joint-space move (RRT-Connect), executed under physics."""
+        self.checker.sync(self.data, self.held)
+        result = plan(self.checker, self.q, goal, self.low, self.high,
+                      seed=self.seed + len(self.log.planning_times))
+        self.log.planning_times.append(result.planning_time)
+        if result.path is None:
+            raise MotionError(f"RRT-Connect found no path: {result.status}")
+        self.follow(time_parametrise(result.path, self.model.opt.timestep))
+
+    def move_line(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        """Straight line of the grasp frame to (position, rotation), IK at each waypoint.
+
+        Used for the short approach and retreat moves where the fingers touch the block,
+        so it is not collision-checked against the block being grasped or placed."""
+        start_position, _ = self.grasp_pose()
+        distance = float(np.linalg.norm(position - start_position))
+        count = max(1, int(np.ceil(distance / LINE_STEP)))
+        waypoints, seed = [self.q], self.q
+        for k in range(1, count + 1):
+            point = start_position + (position - start_position) * k / count
+            result = self.ik.solve(point, rotation, seed, restarts=0)
+            if result.qpos is None:
+                raise MotionError(f"no IK solution along the line to "
+                                  f"{np.round(position, 3).tolist()}")
+            waypoints.append(result.qpos)
+            seed = result.qpos
+        self.follow(time_parametrise(waypoints, self.model.opt.timestep,
+                                     duration=1.5 * distance / LINE_SPEED))
