@@ -16,7 +16,7 @@ from bridgecraft.robot.ik import ArmIK, grasp_frame
 from bridgecraft.robot.planner import CollisionChecker, HeldBlock, plan, time_parametrise
 from bridgecraft.robot.scene import FINGER_CLOSED, FINGER_OPEN, build_robot_scene
 
-HOME_GRASP_POSITION = np.array([0.30, 0.0, 0.40])  # grasp frame above the staging row
+HOME_GRASP_POSITION = np.array([0.55, 0.0, 0.45])  # out of the perception camera's way
 LINE_STEP = 0.005  # m between IK waypoints of a straight-line move
 LINE_SPEED = 0.08  # m/s along straight lines
 GRIP_SECONDS = 0.6
@@ -107,14 +107,15 @@ class Arm:
 
     # ------------------------------------------------------------------ moves
     def solve(self, position: np.ndarray, rotation: np.ndarray,
-              seed: np.ndarray | None = None) -> np.ndarray:
-        """An IK solution that is also collision-free, or MotionError."""
+              seed: np.ndarray | None = None, check_collisions: bool = True) -> np.ndarray:
+        """An IK solution (collision-free unless told otherwise), or MotionError."""
         self.checker.sync(self.data, self.held)
         seeds = [self.q if seed is None else seed, self.home]
         for attempt in range(6):
             start = seeds[attempt] if attempt < len(seeds) else self.q
             result = self.ik.solve(position, rotation, start, restarts=0 if attempt < 2 else 8)
-            if result.qpos is not None and self.checker.valid(result.qpos):
+            if result.qpos is not None and (not check_collisions
+                                            or self.checker.valid(result.qpos)):
                 return result.qpos
         raise MotionError(f"no collision-free IK solution for the grasp frame at "
                           f"{np.round(position, 3).tolist()}")

@@ -61,6 +61,13 @@ class RobotIds:
     table_geom: int
 
 
+def staging_region(config: SceneConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) corners of the table area where staged blocks are looked for."""
+    half_y = (config.num_blocks / 2 + 0.5) * STAGING_SPACING_Y
+    margin = config.block_length
+    return (np.array([STAGING_X - margin, -half_y]), np.array([STAGING_X + margin, half_y]))
+
+
 def staging_positions(config: SceneConfig) -> np.ndarray:
     """(N, 3) centres of the blocks lying in the staging row."""
     count = config.num_blocks

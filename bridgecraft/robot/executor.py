@@ -1,0 +1,274 @@
+"""Build a blueprint with the arm: perceive, grasp, carry, place, release, retreat, settle.
+
+The blueprint is first replayed in the design simulator, which tells for every instruction
+where the block really went (a teleport into another body is lifted clear there, so the arm
+must put the block down at the lifted height, not push it into the structure) and which
+instructions were reset actions. Then, for each instruction that puts a block into the
+valley, the arm takes a block that its camera sees in the staging row, grasps it top-down at
+its centre of mass across its 5 cm faces, carries it along a collision-free RRT-Connect
+path, and lowers it to the target along the grasp's approach axis. A pillar is the block
+turned upright: the arm holds it sideways, approaching horizontally from the front, which
+the box's symmetries allow (`placement_grasps`). The built scene is judged with the same
+ray-cast success test as the design simulator.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import asdict, dataclass, field
+
+import mujoco
+import numpy as np
+
+from bridgecraft.blueprint import Instruction
+from bridgecraft.config import SceneConfig
+from bridgecraft.robot.arm import TOP_DOWN, Arm, MotionError, grasp_rotation
+from bridgecraft.robot.perception import BlockEstimate, DepthCamera, detect_blocks
+from bridgecraft.robot.planner import HeldBlock
+from bridgecraft.robot.scene import staging_region
+from bridgecraft.sim import BridgeSim
+from bridgecraft.sim.skyline import Skyline, total_variation
+
+APPROACH_DISTANCE = 0.10  # m of straight-line approach and retreat along the grasp axis
+PLACE_APPROACHES = (0.10, 0.05)  # m, tried in turn: a low sideways reach is shorter
+PRE_PLACE_RISE = 0.02  # m: the pre-place pose is also this much higher (a sideways approach
+# would otherwise start with the block skimming the table)
+LIFT_HEIGHT = 0.15  # m above the staging table after grasping
+RELEASE_CLEARANCE = 0.003  # m above the resting pose where the block is let go
+SETTLE_AFTER_PLACE = 0.6  # s
+HOME_AFTER_BUILD = True
+
+
+@dataclass
+class Placement:
+    index: int  # position in the blueprint
+    block: int  # the blueprint's block id
+    status: str  # "placed", "skipped: ...", "failed: ..."
+    target: list[float] | None = None  # (x, y, z) of the block centre the arm aimed at
+    position_error_m: float | None = None  # settled block centre vs target
+    angle_error_deg: float | None = None  # settled long axis vs target long axis
+    planning_times_s: list[float] = field(default_factory=list)
+
+
+@dataclass
+class BuildReport:
+    success: bool
+    blocks_used: int
+    placements: list[Placement]
+    planning_time_median_s: float | None
+    placement_error_max_m: float | None
+    roughness_m: float
+    sim_seconds: float
+    wall_seconds: float
+    frames: list[np.ndarray] = field(default_factory=list, repr=False)
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data.pop("frames")
+        return data
+
+
+def rotation_x(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+# The block's own frame has its long side along local x; at design angle 0 it lies across
+# the valley (along world y), so its design-frame rotation is Rx(angle) @ Rz(90 deg).
+LYING_ACROSS = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
+
+
+def box_symmetries(square_section: bool) -> list[np.ndarray]:
+    """Rotations (in the block's frame) that map the block onto itself: half turns that keep
+    the long side (local x) on its line and, for a square cross-section (depth ==
+    thickness), quarter turns about the long side too."""
+    rotations = []
+    for perm in itertools.permutations(range(3)):
+        if perm[0] != 0 or (not square_section and perm != (0, 1, 2)):
+            continue
+        for signs in itertools.product((1, -1), repeat=3):
+            matrix = np.zeros((3, 3))
+            matrix[range(3), perm] = signs
+            if np.linalg.det(matrix) > 0:
+                rotations.append(matrix)
+    return rotations
+
+
+def placement_grasps(target_rotation: np.ndarray, grasp_in_block: np.ndarray,
+                     square_section: bool) -> list[np.ndarray]:
+    """Grasp rotations that put the held block at `target_rotation`, best first: approach
+    from above, else horizontally from the front (+x side, where the valley is open), never
+    from below or along y (into a cliff)."""
+    candidates = []
+    for symmetry in box_symmetries(square_section):
+        grasp = target_rotation @ symmetry @ grasp_in_block
+        approach = grasp[:, 2]
+        if approach[2] > 0.1 or abs(approach[1]) > 0.5:
+            continue
+        candidates.append((-approach[2] * 2 - approach[0], grasp))
+    candidates.sort(key=lambda item: -item[0])
+    return [grasp for _, grasp in candidates]
+
+
+def effective_targets(instructions: list[Instruction], scene: SceneConfig, gap: float,
+                      center: float) -> list[tuple[Instruction, float, bool]]:
+    """(instruction, z the block really went to, was it a reset action) in the design sim."""
+    sim = BridgeSim(scene, gap=gap, center=center)
+    effective = []
+    for instruction in instructions:
+        if not 0 <= instruction.block < scene.num_blocks:
+            raise ValueError(f"blueprint instruction {instruction} names block "
+                             f"{instruction.block}; valid blocks are 0..{scene.num_blocks - 1}")
+        result = sim.place(instruction.block, instruction.y, instruction.z, instruction.angle)
+        effective.append((instruction, instruction.z + result.lifted, result.reset_action))
+    return effective
+
+
+class Builder:
+    def __init__(self, scene: SceneConfig, gap: float, center: float = 0.0, seed: int = 0,
+                 record: bool = False):
+        self.scene, self.gap, self.center = scene, gap, center
+        self.arm = Arm(scene, gap, center, seed=seed, record=record)
+        self.camera = DepthCamera(self.arm.model)
+        self.region = staging_region(scene)
+        self.physical: dict[int, int] = {}  # blueprint block id -> physical block index
+        self.square_section = np.isclose(scene.block_depth, scene.block_thickness)
+
+    # ------------------------------------------------------------------ perception
+    def staged_blocks(self) -> list[BlockEstimate]:
+        return detect_blocks(self.camera, self.arm.data, *self.region)
+
+    def _identify(self, estimate: BlockEstimate) -> int:
+        """Which physical block the estimate is, for bookkeeping of the report only."""
+        positions = self.arm.data.xpos[self.arm.ids.block_bodies]
+        return int(np.argmin(np.linalg.norm(positions - estimate.center, axis=1)))
+
+    # ------------------------------------------------------------------ one instruction
+    def pick(self, estimate: BlockEstimate, physical: int) -> None:
+        arm = self.arm
+        across = np.cross([0.0, 0.0, 1.0], estimate.axis)
+        last_error = None
+        for closing in (across, -across):
+            rotation = grasp_rotation(TOP_DOWN, closing)
+            try:
+                pre = arm.solve(estimate.center + [0, 0, APPROACH_DISTANCE], rotation)
+                arm.move_to(pre)
+                arm.move_line(estimate.center, rotation)
+                arm.grip(True)
+                arm.move_line(estimate.center + [0, 0, LIFT_HEIGHT], rotation)
+            except MotionError as error:
+                last_error = error
+                continue
+            block_rotation = np.stack([estimate.axis, np.cross([0, 0, 1.0], estimate.axis),
+                                       [0, 0, 1.0]], axis=1)
+            arm.held = HeldBlock(physical, np.zeros(3), rotation.T @ block_rotation)
+            return
+        raise MotionError(f"cannot grasp the block at {np.round(estimate.center, 3).tolist()}: "
+                          f"{last_error}")
+
+    def place(self, target_position: np.ndarray, target_rotation: np.ndarray) -> None:
+        arm = self.arm
+        grasp_in_block = arm.held.offset_rotation.T
+        last_error = None
+        options = itertools.product(
+            placement_grasps(target_rotation, grasp_in_block, self.square_section),
+            PLACE_APPROACHES)
+        for rotation, distance in options:
+            approach = rotation[:, 2]
+            release = target_position + [0, 0, RELEASE_CLEARANCE]
+            pre_position = release - approach * distance + [0, 0, PRE_PLACE_RISE]
+            try:
+                pre = arm.solve(pre_position, rotation)
+                # The release pose must be reachable; it touches the structure by design.
+                arm.solve(release, rotation, seed=pre, check_collisions=False)
+                arm.move_to(pre)
+                arm.move_line(release, rotation)
+                arm.grip(False)
+                arm.held = None
+                arm.move_line(pre_position, rotation)
+            except MotionError as error:
+                last_error = error
+                if arm.held is None:
+                    raise
+                continue
+            arm.wait(SETTLE_AFTER_PLACE)
+            return
+        raise MotionError(f"cannot place at {np.round(target_position, 3).tolist()}: "
+                          f"{last_error}")
+
+    # ------------------------------------------------------------------ a blueprint
+    def build(self, instructions: list[Instruction]) -> BuildReport:
+        start = time.perf_counter()
+        placements = []
+        for index, (instruction, z, reset) in enumerate(
+                effective_targets(instructions, self.scene, self.gap, self.center)):
+            placements.append(self._execute(index, instruction, z, reset))
+        if HOME_AFTER_BUILD:
+            try:
+                self.arm.move_to(self.arm.home)
+            except MotionError:
+                pass  # the judgement below does not need the arm at home, only out of the way
+        return self._report(placements, time.perf_counter() - start)
+
+    def _execute(self, index: int, instruction: Instruction, z: float, reset: bool) -> Placement:
+        block = instruction.block
+        if reset:
+            status = ("skipped: a reset action on a block in staging is a no-op"
+                      if block not in self.physical else
+                      "skipped: removing a block from the structure is not supported")
+            return Placement(index, block, status)
+        if block in self.physical:
+            return Placement(index, block, "skipped: moving a block that is already in the "
+                                           "structure is not supported")
+        target = np.array([0.0, instruction.y, z])
+        target_rotation = rotation_x(np.radians(instruction.angle)) @ LYING_ACROSS
+        placement = Placement(index, block, "placed", target.tolist())
+        planned_before = len(self.arm.log.planning_times)
+        try:
+            staged = self.staged_blocks()
+            if not staged:
+                raise MotionError("the camera sees no block in the staging row")
+            # The staged block nearest to the arm's current grasp position: short moves.
+            here, _ = self.arm.grasp_pose()
+            estimate = min(staged, key=lambda e: np.linalg.norm(e.center - here))
+            physical = self._identify(estimate)
+            self.pick(estimate, physical)
+            self.place(target, target_rotation)
+            self.physical[block] = physical
+            placement.position_error_m, placement.angle_error_deg = self._error(
+                physical, target, target_rotation)
+        except MotionError as error:
+            placement.status = f"failed: {error}"
+            if self.arm.held is not None:  # put down what it holds, wherever it is safe
+                self.arm.grip(False)
+                self.arm.held = None
+        placement.planning_times_s = self.arm.log.planning_times[planned_before:]
+        return placement
+
+    def _error(self, physical: int, target: np.ndarray, target_rotation: np.ndarray):
+        data, body = self.arm.data, self.arm.ids.block_bodies[physical]
+        position_error = float(np.linalg.norm(data.xpos[body] - target))
+        axis = data.xmat[body].reshape(3, 3)[:, 0]
+        cosine = min(1.0, abs(float(axis @ target_rotation[:, 0])))
+        return position_error, float(np.degrees(np.arccos(cosine)))
+
+    def _report(self, placements: list[Placement], wall: float) -> BuildReport:
+        model, data = self.arm.model, self.arm.data
+        mujoco.mj_kinematics(model, data)
+        skyline = Skyline(model, self.scene, self.arm.ids.block_geoms, self.gap, self.center)
+        heights, on_block = skyline.cast(data)
+        success = bool(skyline.covered(heights, on_block).all())
+        left, right = self.center - self.gap / 2, self.center + self.gap / 2
+        ys = data.xpos[self.arm.ids.block_bodies, 1]
+        xs = data.xpos[self.arm.ids.block_bodies, 0]
+        in_valley = int(np.sum((np.abs(xs) < 0.1) & (ys > left - self.scene.block_length / 2)
+                               & (ys < right + self.scene.block_length / 2)))
+        times = self.arm.log.planning_times
+        errors = [p.position_error_m for p in placements if p.position_error_m is not None]
+        return BuildReport(
+            success=success, blocks_used=in_valley, placements=placements,
+            planning_time_median_s=float(np.median(times)) if times else None,
+            placement_error_max_m=max(errors) if errors else None,
+            roughness_m=total_variation(heights), sim_seconds=float(data.time),
+            wall_seconds=wall, frames=self.arm.log.frames)

@@ -1,0 +1,131 @@
+"""RGB-D perception of the blocks on the table: depth -> point cloud -> segments -> PCA boxes.
+
+A fixed camera looks straight down on the staging row. Its depth image is back-projected with
+the camera's intrinsics (from its vertical field of view) into world points. Block points are
+those standing above the table (and below the top of a lying block, which drops anything of
+the arm that is in view); connected regions of such pixels are the blocks. PCA of a region's
+top-face points gives the block's long axis, the extents along the principal axes give the
+oriented bounding box and its centre; the centre's height is half the measured top height,
+since a staged block lies on the table. Nothing is read from the simulator's ground truth.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from bridgecraft.robot.scene import PERCEPTION_SIZE
+
+MIN_HEIGHT = 0.005  # m above the table: below this a point is table
+MAX_HEIGHT = 0.08  # m: above this it is not a lying block (the arm, say)
+MIN_PIXELS = 150  # smaller regions are noise or slivers
+EDGE_MARGIN = 0.3  # fraction of a region's extent ignored at its rim when fitting the top face
+
+
+@dataclass(frozen=True)
+class BlockEstimate:
+    center: np.ndarray  # (3,) world
+    axis: np.ndarray  # (3,) unit vector along the block's long side (horizontal)
+    extents: np.ndarray  # (2,) length along the axis and width across it, of the top face
+    pixels: int
+
+    @property
+    def yaw(self) -> float:
+        """Angle of the long axis about z, in (-pi/2, pi/2]."""
+        angle = float(np.arctan2(self.axis[1], self.axis[0]))
+        if angle <= -np.pi / 2:
+            angle += np.pi
+        elif angle > np.pi / 2:
+            angle -= np.pi
+        return angle
+
+
+class DepthCamera:
+    def __init__(self, model: mujoco.MjModel, camera: str = "perception",
+                 size: tuple[int, int] = PERCEPTION_SIZE):
+        self.model = model
+        self.camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        self.height, self.width = size
+        self.renderer = mujoco.Renderer(model, self.height, self.width)
+        fovy = np.radians(model.cam_fovy[self.camera])
+        self.focal = self.height / (2 * np.tan(fovy / 2))  # pixels
+
+    def capture(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """RGB image and depth (metres along the optical axis)."""
+        self.renderer.update_scene(data, camera=self.camera)
+        rgb = self.renderer.render().copy()
+        self.renderer.enable_depth_rendering()
+        self.renderer.update_scene(data, camera=self.camera)
+        depth = self.renderer.render().copy()
+        self.renderer.disable_depth_rendering()
+        return rgb, depth
+
+    def points(self, data: mujoco.MjData, depth: np.ndarray) -> np.ndarray:
+        """(H, W, 3) world coordinates of every pixel."""
+        rows, cols = np.indices(depth.shape)
+        # Camera frame: x right, y up, looking along -z (MuJoCo's convention).
+        x = (cols + 0.5 - self.width / 2) / self.focal * depth
+        y = -(rows + 0.5 - self.height / 2) / self.focal * depth
+        local = np.stack([x, y, -depth], axis=-1)
+        rotation = data.cam_xmat[self.camera].reshape(3, 3)
+        return local @ rotation.T + data.cam_xpos[self.camera]
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def label_regions(mask: np.ndarray) -> list[np.ndarray]:
+    """4-connected regions of a boolean image, as arrays of (row, col)."""
+    seen = np.zeros_like(mask, dtype=bool)
+    regions = []
+    height, width = mask.shape
+    for start in zip(*np.nonzero(mask)):
+        if seen[start]:
+            continue
+        seen[start] = True
+        queue, members = deque([start]), []
+        while queue:
+            r, c = queue.popleft()
+            members.append((r, c))
+            for nr, nc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
+                if 0 <= nr < height and 0 <= nc < width and mask[nr, nc] and not seen[nr, nc]:
+                    seen[nr, nc] = True
+                    queue.append((nr, nc))
+        regions.append(np.array(members))
+    return regions
+
+
+def fit_box(points: np.ndarray) -> BlockEstimate:
+    """Oriented box of a block's points (N, 3) seen from above."""
+    planar = points[:, :2]
+    mean = planar.mean(axis=0)
+    _, _, axes = np.linalg.svd(planar - mean, full_matrices=False)
+    long_axis = axes[0]
+    projected = (planar - mean) @ axes.T  # (N, 2) along the long and the short axis
+    low, high = projected.min(axis=0), projected.max(axis=0)
+    middle = mean + ((low + high) / 2) @ axes
+    # The top face: points away from the rim, where the depth edge blurs into the sides.
+    inner = np.all(np.abs(projected - (low + high) / 2) < (high - low) / 2 * (1 - EDGE_MARGIN),
+                   axis=1)
+    top = float(np.median(points[inner if inner.any() else slice(None), 2]))
+    return BlockEstimate(center=np.array([middle[0], middle[1], top / 2]),
+                         axis=np.array([long_axis[0], long_axis[1], 0.0]),
+                         extents=high - low, pixels=len(points))
+
+
+def detect_blocks(camera: DepthCamera, data: mujoco.MjData,
+                  region_low: np.ndarray, region_high: np.ndarray) -> list[BlockEstimate]:
+    """Every block lying on the table inside the (x, y) rectangle [region_low, region_high]."""
+    _, depth = camera.capture(data)
+    points = camera.points(data, depth)
+    heights = points[..., 2]
+    inside = np.all((points[..., :2] >= region_low) & (points[..., :2] <= region_high), axis=-1)
+    mask = inside & (heights > MIN_HEIGHT) & (heights < MAX_HEIGHT)
+    estimates = []
+    for region in label_regions(mask):
+        if len(region) >= MIN_PIXELS:
+            estimates.append(fit_box(points[region[:, 0], region[:, 1]]))
+    return estimates
