@@ -1,4 +1,4 @@
-"""Command line: `bridgecraft design | demo | train | evaluate | plot | bench env | bench train`.
+"""Command line: `bridgecraft design | build | demo | train | evaluate | plot | bench ...`.
 
 Bad input ends with one line on stderr that names the value and the valid range, and exit
 status 2; nothing is written before the input has been checked.
@@ -14,6 +14,8 @@ from pathlib import Path
 from bridgecraft.config import SceneConfig
 
 DEMO_WIDTHS = (0.10, 0.22, 0.32)  # the paper's real-robot cliff distances
+DEMO_BUILD_WIDTH = 0.22  # the demo builds the T bridge with the arm (about a minute)
+BUILD_VIDEO_STRIDE, BUILD_VIDEO_FPS = 3, 10  # frames are captured every 0.1 s of sim time
 EXIT_BAD_INPUT = 2
 
 
@@ -58,6 +60,18 @@ def build_parser() -> argparse.ArgumentParser:
     demo = commands.add_parser("demo", help="the main job: design the paper's three bridges "
                                "and write a picture of each")
     demo.add_argument("--out", type=Path, default=Path("out"))
+
+    build = commands.add_parser("build", help="design (or load) a blueprint and build it with "
+                                "the simulated Jaco arm")
+    build.add_argument("--width", type=_width, required=True, help="gap in metres")
+    build.add_argument("--designer", default="oracle", help="oracle or policy")
+    build.add_argument("--checkpoint", type=Path, help="model or checkpoint of the policy")
+    build.add_argument("--blueprint", type=Path, help="JSON list of {block, y, z, angle}")
+    build.add_argument("--center", type=float, default=0.0)
+    build.add_argument("--seed", type=int, default=0)
+    build.add_argument("--image", type=Path, help="PNG of the built bridge")
+    build.add_argument("--video", type=Path, help="GIF or MP4 of the construction")
+    build.add_argument("--json", action="store_true")
 
     train = commands.add_parser("train", help="train a blueprint policy (PPG or PPO)")
     train.add_argument("--algo", choices=["ppg", "ppo"])
@@ -140,6 +154,57 @@ def _design(args) -> int:
     return 0
 
 
+def _build(args) -> int:
+    from bridgecraft.blueprint import load_blueprint
+    from bridgecraft.design.episode import make_designer, run_design
+    from bridgecraft.design.oracle import DesignError
+    from bridgecraft.robot.executor import Builder
+    from bridgecraft.sim.render import IMAGE_SUFFIXES, VIDEO_SUFFIXES
+
+    _check_paths((args.image, IMAGE_SUFFIXES), (args.video, VIDEO_SUFFIXES))
+    scene = SceneConfig()
+    try:
+        if args.blueprint is not None:
+            instructions, designed = load_blueprint(args.blueprint), None
+        else:
+            if args.designer == "policy":
+                designer = _policy_designer(args.checkpoint, False, args.seed)
+            else:
+                designer = make_designer(args.designer)
+            designed = run_design(args.width, designer, center=args.center, seed=args.seed)
+            instructions = designed.instructions
+        builder = Builder(scene, args.width, args.center, seed=args.seed,
+                          record=bool(args.image or args.video))
+        report = builder.build(instructions)
+    except (DesignError, ValueError) as error:
+        raise BadInput(str(error)) from None
+    _save_build(report, args.image, args.video)
+    result = {"width": args.width, "designer": None if designed is None else designed.designer,
+              "design_success": None if designed is None else designed.success,
+              **report.to_dict()}
+    print(json.dumps(result) if args.json else _build_line(args.width, report))
+    return 0 if report.success else 1
+
+
+def _save_build(report, image: Path | None, video: Path | None) -> None:
+    from bridgecraft.sim.render import save_image, save_video
+
+    if image:
+        save_image(image, report.frames[-1])
+    if video:
+        save_video(video, report.frames[::BUILD_VIDEO_STRIDE], fps=BUILD_VIDEO_FPS)
+
+
+def _build_line(width: float, report) -> str:
+    placed = sum(p.status == "placed" for p in report.placements)
+    error = report.placement_error_max_m
+    return (f"width {width:.3f} m: {'BUILT' if report.success else 'NOT BUILT'} by the arm, "
+            f"{placed}/{len(report.placements)} instructions placed, {report.blocks_used} "
+            f"blocks in the valley, max placement error "
+            f"{'-' if error is None else f'{error * 1000:.1f} mm'}, median planning time "
+            f"{report.planning_time_median_s or 0:.3f} s")
+
+
 def _policy_designer(checkpoint: Path | None, stochastic: bool, seed: int):
     from bridgecraft.agents.designer import PolicyDesigner
 
@@ -172,7 +237,16 @@ def _demo(args) -> int:
         save_video(video, outcome.frames)
         print(f"{_summary_line(outcome)}  -> {image}, {video}")
         all_built &= outcome.success
-    return 0 if all_built else 1
+    from bridgecraft.robot.executor import Builder
+
+    width = DEMO_BUILD_WIDTH
+    blueprint = run_design(width, make_designer("oracle")).instructions
+    report = Builder(SceneConfig(), width, record=True).build(blueprint)
+    image = args.out / f"robot_build_{round(width * 100)}cm.png"
+    video = image.with_suffix(".gif")
+    _save_build(report, image, video)
+    print(f"{_build_line(width, report)}  -> {image}, {video}")
+    return 0 if all_built and report.success else 1
 
 
 def _train_config(args):
@@ -270,7 +344,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         handler = {"design": _design, "demo": _demo, "bench": _bench, "train": _train,
-                   "evaluate": _evaluate, "plot": _plot}[args.command]
+                   "evaluate": _evaluate, "plot": _plot, "build": _build}[args.command]
         return handler(args)
     except BadInput as error:
         print(f"bridgecraft: error: {error}", file=sys.stderr)

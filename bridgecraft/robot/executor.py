@@ -14,6 +14,7 @@ ray-cast success test as the design simulator.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import time
 from dataclasses import asdict, dataclass, field
@@ -24,7 +25,7 @@ import numpy as np
 from bridgecraft.blueprint import Instruction
 from bridgecraft.config import SceneConfig
 from bridgecraft.robot.arm import TOP_DOWN, Arm, MotionError, grasp_rotation
-from bridgecraft.robot.perception import BlockEstimate, DepthCamera, detect_blocks
+from bridgecraft.robot.perception import BlockEstimate, DepthCamera, deck_intervals, detect_blocks
 from bridgecraft.robot.planner import HeldBlock
 from bridgecraft.robot.scene import staging_region
 from bridgecraft.sim import BridgeSim
@@ -35,9 +36,17 @@ PLACE_APPROACHES = (0.10, 0.05)  # m, tried in turn: a low sideways reach is sho
 PRE_PLACE_RISE = 0.02  # m: the pre-place pose is also this much higher (a sideways approach
 # would otherwise start with the block skimming the table)
 LIFT_HEIGHT = 0.15  # m above the staging table after grasping
-RELEASE_CLEARANCE = 0.003  # m above the resting pose where the block is let go
+RELEASE_PRESS = 0.002  # m below the resting pose the hand aims when letting go: the block
+# comes to rest on its supports (it slips a little up in the fingers), and their friction holds
+# it while the fingers open; let go in the air, the opening fingers drag it by millimetres
 SETTLE_AFTER_PLACE = 0.6  # s
-HOME_AFTER_BUILD = True
+# Closing the joints: a deck whose end the blueprint puts within ABUT_RANGE of a deck that
+# the bridge camera sees is aimed to touch it, ABUT_CLEARANCE away, whatever the blueprint's
+# coordinates say: the placement error (millimetres) would otherwise open cracks.
+ABUT_RANGE = 0.012
+ABUT_CLEARANCE = 0.0005
+BRIDGE_CAMERA_SIZE = (960, 1280)  # ~0.9 mm per pixel on the deck
+DECK_GAP_TOLERANCE = 0.003  # m: nearer points belong to one surface (over 3 pixels)
 
 
 @dataclass
@@ -131,6 +140,8 @@ class Builder:
         self.scene, self.gap, self.center = scene, gap, center
         self.arm = Arm(scene, gap, center, seed=seed, record=record)
         self.camera = DepthCamera(self.arm.model)
+        self.bridge_camera = DepthCamera(self.arm.model, camera="bridge",
+                                         size=BRIDGE_CAMERA_SIZE)
         self.region = staging_region(scene)
         self.physical: dict[int, int] = {}  # blueprint block id -> physical block index
         self.square_section = np.isclose(scene.block_depth, scene.block_thickness)
@@ -138,6 +149,30 @@ class Builder:
     # ------------------------------------------------------------------ perception
     def staged_blocks(self) -> list[BlockEstimate]:
         return detect_blocks(self.camera, self.arm.data, *self.region)
+
+    def abutted_target(self, target: np.ndarray, angle: float) -> np.ndarray:
+        """Shift a flat deck's target along y so that its ends touch the decks already in
+        place next to them (seen by the bridge camera)."""
+        if not np.isclose(np.sin(np.radians(angle)), 0.0):
+            return target
+        scene = self.scene
+        deck_top = scene.cliff_height + scene.block_thickness
+        intervals = deck_intervals(self.bridge_camera, self.arm.data,
+                                   deck_top - scene.block_thickness / 2,
+                                   deck_top + scene.block_thickness / 2,
+                                   scene.block_depth / 2, gap_tolerance=DECK_GAP_TOLERANCE)
+        half = scene.block_length / 2
+        left_end, right_end = target[1] - half, target[1] + half
+        shift_left = [end + ABUT_CLEARANCE - left_end for _, end in intervals
+                      if abs(end - left_end) < ABUT_RANGE]
+        shift_right = [start - ABUT_CLEARANCE - right_end for start, _ in intervals
+                       if abs(start - right_end) < ABUT_RANGE]
+        shifts = shift_left + shift_right
+        if not shifts:
+            return target
+        shifted = target.copy()
+        shifted[1] += float(np.mean(shifts)) if shift_left and shift_right else shifts[0]
+        return shifted
 
     def _identify(self, estimate: BlockEstimate) -> int:
         """Which physical block the estimate is, for bookkeeping of the report only."""
@@ -155,6 +190,10 @@ class Builder:
                 pre = arm.solve(estimate.center + [0, 0, APPROACH_DISTANCE], rotation)
                 arm.move_to(pre)
                 arm.move_line(estimate.center, rotation)
+                # Where the hand really is (joint encoders) against where the camera saw the
+                # block gives the block's place in the hand, which placing compensates for;
+                # across the fingers (grasp x) closing centres it, so that part is dropped.
+                hand_position, hand_rotation = arm.grasp_pose()
                 arm.grip(True)
                 arm.move_line(estimate.center + [0, 0, LIFT_HEIGHT], rotation)
             except MotionError as error:
@@ -162,7 +201,9 @@ class Builder:
                 continue
             block_rotation = np.stack([estimate.axis, np.cross([0, 0, 1.0], estimate.axis),
                                        [0, 0, 1.0]], axis=1)
-            arm.held = HeldBlock(physical, np.zeros(3), rotation.T @ block_rotation)
+            in_hand = hand_rotation.T @ (estimate.center - hand_position)
+            in_hand[0] = 0.0
+            arm.held = HeldBlock(physical, in_hand, hand_rotation.T @ block_rotation)
             return
         raise MotionError(f"cannot grasp the block at {np.round(estimate.center, 3).tolist()}: "
                           f"{last_error}")
@@ -176,7 +217,8 @@ class Builder:
             PLACE_APPROACHES)
         for rotation, distance in options:
             approach = rotation[:, 2]
-            release = target_position + [0, 0, RELEASE_CLEARANCE]
+            release = (target_position - [0, 0, RELEASE_PRESS]
+                       - rotation @ arm.held.offset_position)  # grasp frame, not block centre
             pre_position = release - approach * distance + [0, 0, PRE_PLACE_RISE]
             try:
                 pre = arm.solve(pre_position, rotation)
@@ -204,11 +246,9 @@ class Builder:
         for index, (instruction, z, reset) in enumerate(
                 effective_targets(instructions, self.scene, self.gap, self.center)):
             placements.append(self._execute(index, instruction, z, reset))
-        if HOME_AFTER_BUILD:
-            try:
-                self.arm.move_to(self.arm.home)
-            except MotionError:
-                pass  # the judgement below does not need the arm at home, only out of the way
+        # Out of the way of the judging rays; if no path home exists the arm stays put.
+        with contextlib.suppress(MotionError):
+            self.arm.move_to(self.arm.home)
         return self._report(placements, time.perf_counter() - start)
 
     def _execute(self, index: int, instruction: Instruction, z: float, reset: bool) -> Placement:
@@ -226,6 +266,12 @@ class Builder:
         placement = Placement(index, block, "placed", target.tolist())
         planned_before = len(self.arm.log.planning_times)
         try:
+            # Home first: out of the cameras' view, and every pick starts from the same
+            # configuration (IK seeded there finds the same arm posture each time).
+            if np.abs(self.arm.q - self.arm.home).max() > 1e-2:
+                self.arm.move_to(self.arm.home)
+            target = self.abutted_target(target, instruction.angle)
+            placement.target = target.tolist()
             staged = self.staged_blocks()
             if not staged:
                 raise MotionError("the camera sees no block in the staging row")

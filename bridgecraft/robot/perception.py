@@ -129,3 +129,19 @@ def detect_blocks(camera: DepthCamera, data: mujoco.MjData,
         if len(region) >= MIN_PIXELS:
             estimates.append(fit_box(points[region[:, 0], region[:, 1]]))
     return estimates
+
+
+def deck_intervals(camera: DepthCamera, data: mujoco.MjData, low: float, high: float,
+                   half_depth: float, gap_tolerance: float) -> list[tuple[float, float]]:
+    """Extents in y of the block surfaces seen between heights `low` and `high` in the strip
+    |x| < half_depth (the deck level of the bridge), merged across gaps < gap_tolerance."""
+    _, depth = camera.capture(data)
+    points = camera.points(data, depth).reshape(-1, 3)
+    keep = (points[:, 2] > low) & (points[:, 2] < high) & (np.abs(points[:, 0]) < half_depth)
+    ys = np.sort(points[keep, 1])
+    if len(ys) == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(ys) > gap_tolerance)
+    starts = np.concatenate([[0], breaks + 1])
+    ends = np.concatenate([breaks, [len(ys) - 1]])
+    return [(float(ys[a]), float(ys[b])) for a, b in zip(starts, ends)]

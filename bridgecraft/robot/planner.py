@@ -23,7 +23,7 @@ from bridgecraft.robot.scene import RobotIds
 SAFETY_MARGIN = 0.008  # m kept between the robot (and what it holds) and everything else
 PLANNING_TIME = 2.0  # s per RRT-Connect query before giving up
 CHECK_RESOLUTION = 0.002  # fraction of the joint-space extent between collision checks
-MAX_JOINT_SPEED = 0.9  # rad/s for the fastest joint along a path
+MAX_JOINT_SPEED = 0.4  # rad/s for the fastest joint along a path
 CONTINUOUS_SPAN = np.pi  # continuous joints may move this far beyond the endpoints
 
 

@@ -24,12 +24,14 @@ ARM_BASE_X = 0.62
 STAGING_X = 0.32
 STAGING_SPACING_Y = 0.15
 ROBOT_TIMESTEP = 0.002  # grasping needs finer steps than the design simulator
+NOSLIP_ITERATIONS = 10  # MuJoCo's post-solver that removes the soft contacts' creep in a grasp
 ARM_KP, ARM_DAMPING, ARM_FORCE = 300.0, 30.0, 40.0  # position actuators on the 6 arm joints
 # The fingers squeeze with a bounded torque; finger 1 opposes fingers 2 and 3 together, so
 # it gets their combined torque and the block stays centred between them.
-FINGER_KP, FINGER_TORQUE = 20.0, (8.0, 4.0, 4.0)
+FINGER_KP, FINGER_TORQUE = 40.0, (16.0, 8.0, 8.0)
 FINGER_OPEN, FINGER_CLOSED = 0.6, 1.3  # finger joint targets (rad), within [0.15, 1.35]
 PERCEPTION_CAMERA_POS = (STAGING_X, 0.0, 1.05)  # straight above the staging row
+BRIDGE_CAMERA_POS = (0.0, 0.0, 1.05)  # straight above the bridge
 PERCEPTION_FOVY = 45.0
 PERCEPTION_SIZE = (480, 640)
 VIDEO_EYE, VIDEO_TARGET = (1.25, -1.05, 0.85), (0.25, 0.0, 0.1)
@@ -93,7 +95,8 @@ def _world_xml(config: SceneConfig, gap: float, center: float) -> str:
     cam_x, cam_y, cam_z = PERCEPTION_CAMERA_POS
     return f"""
 <mujoco model="bridgecraft_robot">
-  <option timestep="{ROBOT_TIMESTEP}" cone="elliptic" impratio="10">
+  <option timestep="{ROBOT_TIMESTEP}" cone="elliptic" impratio="10"
+          noslip_iterations="{NOSLIP_ITERATIONS}">
     <flag nativeccd="disable"/>
   </option>
   <visual><global offwidth="1280" offheight="960"/><quality shadowsize="2048"/></visual>
@@ -111,6 +114,8 @@ def _world_xml(config: SceneConfig, gap: float, center: float) -> str:
     {cliffs}
     {blocks}
     <camera name="perception" pos="{cam_x} {cam_y} {cam_z}" xyaxes="0 -1 0 1 0 0"
+            fovy="{PERCEPTION_FOVY}"/>
+    <camera name="bridge" pos="{' '.join(map(str, BRIDGE_CAMERA_POS))}" xyaxes="0 -1 0 1 0 0"
             fovy="{PERCEPTION_FOVY}"/>
     <camera name="overview" pos="{' '.join(map(str, VIDEO_EYE))}"
             xyaxes="{look_at_xyaxes(VIDEO_EYE, VIDEO_TARGET)}" fovy="45"/>

@@ -1,0 +1,115 @@
+"""Robot layer: perception error, IK round trips, planning around an obstacle, an
+end-to-end build of the 10 cm bridge, and bad blueprints."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from bridgecraft.blueprint import Instruction
+from bridgecraft.config import SceneConfig
+from bridgecraft.design import design
+from bridgecraft.robot.executor import Builder, effective_targets
+from bridgecraft.robot.ik import ArmIK
+from bridgecraft.robot.perception import DepthCamera, detect_blocks
+from bridgecraft.robot.planner import CollisionChecker, plan
+from bridgecraft.robot.scene import build_robot_scene, staging_region
+
+SCENE = SceneConfig()
+HOME = np.array([0, np.pi, np.pi, 0, np.pi, 0])
+
+
+@pytest.fixture(scope="module")
+def robot():
+    model, ids = build_robot_scene(SCENE, 0.22)
+    return model, ids
+
+
+def test_perception_error_on_random_staging(robot):
+    model, ids = robot
+    data = mujoco.MjData(model)
+    data.qpos[ids.arm_qpos] = HOME
+    camera = DepthCamera(model)
+    rng = np.random.default_rng(0)
+    position_errors, angle_errors = [], []
+    for _ in range(10):
+        for b in range(SCENE.num_blocks):
+            adr = ids.block_qpos[b]
+            yaw = rng.uniform(-0.4, 0.4)
+            data.qpos[adr:adr + 3] = model.qpos0[adr:adr + 3] + [*rng.uniform(-0.02, 0.02, 2), 0]
+            data.qpos[adr + 3:adr + 7] = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
+        mujoco.mj_forward(model, data)
+        estimates = detect_blocks(camera, data, *staging_region(SCENE))
+        assert len(estimates) == SCENE.num_blocks
+        truth = data.xpos[ids.block_bodies]
+        for estimate in estimates:
+            k = np.argmin(np.linalg.norm(truth - estimate.center, axis=1))
+            axis = data.xmat[ids.block_bodies[k]].reshape(3, 3)[:2, 0]
+            position_errors.append(np.linalg.norm(truth[k] - estimate.center))
+            cosine = abs(axis @ estimate.axis[:2]) / np.linalg.norm(axis)
+            angle_errors.append(np.degrees(np.arccos(min(1.0, cosine))))
+    assert max(position_errors) < 0.005 and max(angle_errors) < 3.0
+
+
+def test_ik_round_trip(robot):
+    model, ids = robot
+    ik = ArmIK(model, ids, seed=0)
+    rng = np.random.default_rng(1)
+    solved = 0
+    for _ in range(10):
+        q = HOME + rng.uniform(-0.6, 0.6, 6)
+        q[1:3] = np.clip(q[1:3], ik.low[1:3], ik.high[1:3])
+        position, rotation = ik.forward(q)
+        result = ik.solve(position, rotation, HOME)
+        if result.qpos is None:
+            continue
+        solved += 1
+        position2, rotation2 = ik.forward(result.qpos)
+        assert np.linalg.norm(position2 - position) < 1e-3
+        assert np.abs(rotation2 - rotation).max() < 1e-2
+        assert np.all(result.qpos[1:3] >= ik.low[1:3]) and np.all(result.qpos[1:3] <= ik.high[1:3])
+    assert solved >= 8
+
+
+def test_planner_goes_around_an_obstacle(robot):
+    model, ids = robot
+    checker = CollisionChecker(model, ids)
+    data = mujoco.MjData(model)
+    ik = ArmIK(model, ids)
+    down = np.stack([[0, 1.0, 0], [1.0, 0, 0], [0, 0, -1.0]], axis=1)
+    start = ik.solve(np.array([0.35, -0.25, 0.15]), down, HOME).qpos
+    goal = ik.solve(np.array([0.35, 0.25, 0.15]), down, HOME).qpos
+    # A wall of a block standing upright between start and goal.
+    adr = ids.block_qpos[3]
+    data.qpos[adr:adr + 7] = [0.35, 0.0, 0.06, np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0]
+    data.qpos[ids.arm_qpos] = start
+    checker.sync(data, None)
+    straight = [start + (goal - start) * k / 50 for k in range(51)]
+    assert not all(checker.valid(q) for q in straight)  # the obstacle is really in the way
+    result = plan(checker, start, goal, ik.low, ik.high, seed=0)
+    assert result.path is not None, result.status
+    dense = []
+    for a, b in zip(result.path[:-1], result.path[1:]):
+        dense += [a + (b - a) * k / 40 for k in range(41)]
+    assert all(checker.valid(q) for q in dense)
+
+
+def test_builds_the_10cm_bridge():
+    report = Builder(SCENE, 0.10).build(design(0.10, 0.0))
+    assert report.success, report.to_dict()
+    assert report.blocks_used == 1
+    assert report.placements[0].status == "placed"
+    assert report.placement_error_max_m < 0.01
+    assert report.planning_time_median_s is not None
+
+
+def test_blueprint_with_a_missing_block_is_refused():
+    with pytest.raises(ValueError, match="names block 9; valid blocks are 0..6"):
+        effective_targets([Instruction(9, 0.0, 0.145, 0.0)], SCENE, 0.10, 0.0)
+
+
+def test_unreachable_target_is_a_reported_failure():
+    builder = Builder(SCENE, 0.10)
+    report = builder.build([Instruction(0, 0.0, 0.9, 0.0)])  # 90 cm above the gap
+    placement = report.placements[0]
+    assert placement.status.startswith("failed: ")
+    assert not report.success
