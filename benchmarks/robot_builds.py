@@ -1,0 +1,80 @@
+"""Build oracle blueprints with the arm over random widths of the task space.
+
+    .venv/bin/python benchmarks/robot_builds.py [--count 20] [--seed 0] [--json FILE]
+
+Reports, over the widths whose blueprint succeeds in the design simulator, the share the arm
+builds standing (the same ray-cast test), the median RRT-Connect planning time per move and
+the largest placement error, plus the three paper widths (0.10, 0.22, 0.32 m).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from bridgecraft.config import SceneConfig, TaskConfig
+from bridgecraft.design import design
+from bridgecraft.env.tasks import gap_range
+from bridgecraft.robot.executor import Builder
+
+PAPER_WIDTHS = (0.10, 0.22, 0.32)
+
+
+def build(width: float, center: float, seed: int) -> dict:
+    start = time.perf_counter()
+    report = Builder(SceneConfig(), width, center, seed=seed).build(design(width, center))
+    return {"width": width, "center": center, "success": report.success,
+            "blocks_used": report.blocks_used,
+            "placed": sum(p.status == "placed" for p in report.placements),
+            "instructions": len(report.placements),
+            "planning_times_s": [t for p in report.placements for t in p.planning_times_s],
+            "placement_error_max_m": report.placement_error_max_m,
+            "failures": [p.status for p in report.placements if p.status != "placed"],
+            "wall_s": time.perf_counter() - start}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--count", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", default=None)
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    scene, task = SceneConfig(), TaskConfig()
+    cases = [(w, 0.0) for w in PAPER_WIDTHS]
+    cases += [(float(rng.uniform(*gap_range(scene, task))),
+               float(rng.uniform(-task.center_shift, task.center_shift)))
+              for _ in range(args.count)]
+    rows = []
+    for i, (width, center) in enumerate(cases):
+        row = build(width, center, seed=args.seed + i)
+        rows.append(row)
+        print(f"width {width:.3f} center {center:+.3f}: "
+              f"{'built' if row['success'] else 'NOT built'}, {row['placed']}/"
+              f"{row['instructions']} placed, max error "
+              f"{(row['placement_error_max_m'] or 0) * 1000:.1f} mm, {row['wall_s']:.0f} s "
+              f"{row['failures']}", flush=True)
+    random_rows = rows[len(PAPER_WIDTHS):]
+    times = [t for r in rows for t in r["planning_times_s"]]
+    summary = {
+        "random_widths": len(random_rows),
+        "random_built_rate": float(np.mean([r["success"] for r in random_rows])),
+        "paper_widths_built": {r["width"]: r["success"] for r in rows[:len(PAPER_WIDTHS)]},
+        "planning_time_median_s": float(np.median(times)),
+        "planning_time_p90_s": float(np.percentile(times, 90)),
+        "moves_planned": len(times),
+        "placement_error_max_m": max(r["placement_error_max_m"] or 0 for r in rows),
+        "placement_error_median_of_max_m": float(np.median(
+            [r["placement_error_max_m"] or 0 for r in rows])),
+    }
+    print(json.dumps(summary, indent=2))
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump({"summary": summary, "builds": rows}, handle, indent=2)
+
+
+if __name__ == "__main__":
+    main()
