@@ -23,6 +23,8 @@ GRIP_SECONDS = 0.6
 SETTLE_SECONDS = 0.3  # after a move, for the tracking error to decay
 VIDEO_EVERY = 0.1  # s of simulated time between video frames
 TOP_DOWN = np.array([0.0, 0.0, -1.0])
+ESCAPE_RISE = 0.05  # m
+OFFSET_CORRECTIONS, OFFSET_TOLERANCE, OFFSET_MOVE_SECONDS = 3, 0.0005, 0.2
 
 
 def grasp_rotation(approach: np.ndarray, closing: np.ndarray) -> np.ndarray:
@@ -98,8 +100,18 @@ class Arm:
         self.wait(SETTLE_SECONDS)
 
     def grip(self, close: bool) -> None:
-        self.data.ctrl[self.ids.finger_actuators] = FINGER_CLOSED if close else FINGER_OPEN
-        self.wait(GRIP_SECONDS)
+        """Close on a block, or open by ramping the finger targets, so that the pads peel
+        off the block instead of flicking it."""
+        fingers = self.ids.finger_actuators
+        if close:
+            self.data.ctrl[fingers] = FINGER_CLOSED
+            self.wait(GRIP_SECONDS)
+            return
+        start = self.data.qpos[self.ids.finger_qpos].copy()
+        steps = round(GRIP_SECONDS / self.model.opt.timestep)
+        for k in range(1, steps + 1):
+            self.data.ctrl[fingers] = start + (FINGER_OPEN - start) * k / steps
+            self._step()
 
     def grasp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         mujoco.mj_kinematics(self.model, self.data)
@@ -121,8 +133,14 @@ class Arm:
                           f"{np.round(position, 3).tolist()}")
 
     def move_to(self, goal: np.ndarray) -> None:
-        """Collision-free joint-space move (RRT-Connect), executed under physics."""
+        """Collision-free joint-space move (RRT-Connect), executed under physics. From a
+        pose within the safety margin of something (after a release, say) the arm first
+        backs straight up, where the path can start."""
         self.checker.sync(self.data, self.held)
+        if not self.checker.valid(self.q):
+            position, rotation = self.grasp_pose()
+            self.move_line(position + [0, 0, ESCAPE_RISE], rotation)
+            self.checker.sync(self.data, self.held)
         result = plan(self.checker, self.q, goal, self.low, self.high,
                       seed=self.seed + len(self.log.planning_times))
         self.log.planning_times.append(result.planning_time)
@@ -149,3 +167,21 @@ class Arm:
             seed = result.qpos
         self.follow(time_parametrise(waypoints, self.model.opt.timestep,
                                      duration=1.5 * distance / LINE_SPEED))
+        self._remove_offset(position, rotation)
+
+    def _remove_offset(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        """Joint friction leaves the servoed arm millimetres short of its target; read the
+        encoders and move the command by the remaining error until it is gone."""
+        aim = position.copy()
+        for _ in range(OFFSET_CORRECTIONS):
+            actual, _ = self.grasp_pose()
+            error = position - actual
+            if np.linalg.norm(error) < OFFSET_TOLERANCE:
+                return
+            aim = aim + error
+            command = self.data.ctrl[self.ids.arm_actuators].copy()
+            result = self.ik.solve(aim, rotation, command, restarts=0)
+            if result.qpos is None:
+                return
+            self.follow(time_parametrise([command, result.qpos], self.model.opt.timestep,
+                                         duration=OFFSET_MOVE_SECONDS))
