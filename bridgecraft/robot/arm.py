@@ -14,7 +14,7 @@ import numpy as np
 from bridgecraft.config import SceneConfig
 from bridgecraft.robot.ik import ArmIK, grasp_frame
 from bridgecraft.robot.planner import CollisionChecker, HeldBlock, plan, time_parametrise
-from bridgecraft.robot.scene import FINGER_CLOSED, FINGER_OPEN, build_robot_scene
+from bridgecraft.robot.scene import FINGER_CLOSED, FINGER_OPEN, build_robot_scene, visible_options
 
 HOME_GRASP_POSITION = np.array([0.55, 0.0, 0.45])  # out of the perception camera's way
 LINE_STEP = 0.005  # m between IK waypoints of a straight-line move
@@ -23,7 +23,7 @@ GRIP_SECONDS = 0.6
 SETTLE_SECONDS = 0.3  # after a move, for the tracking error to decay
 VIDEO_EVERY = 0.1  # s of simulated time between video frames
 TOP_DOWN = np.array([0.0, 0.0, -1.0])
-ESCAPE_RISE = 0.05  # m
+ESCAPE_RISE, ESCAPE_STEPS = 0.05, 4  # m per step up, out of a near-contact start
 OFFSET_CORRECTIONS, OFFSET_TOLERANCE, OFFSET_MOVE_SECONDS = 3, 0.0005, 0.2
 
 
@@ -64,6 +64,7 @@ class Arm:
         if record:
             self._renderer = mujoco.Renderer(self.model, 480, 640)
         self._next_frame = 0.0
+        self._visible = visible_options()
         home = self.ik.solve(HOME_GRASP_POSITION, grasp_rotation(TOP_DOWN, np.array([0, 1.0, 0])),
                              np.array([0, np.pi, np.pi, 0, np.pi, 0]))
         if home.qpos is None:
@@ -86,7 +87,8 @@ class Arm:
             self.data.ctrl[self.ids.arm_actuators] = arm_target
         mujoco.mj_step(self.model, self.data)
         if self._renderer is not None and self.data.time >= self._next_frame:
-            self._renderer.update_scene(self.data, camera="overview")
+            self._renderer.update_scene(self.data, camera="overview",
+                                        scene_option=self._visible)
             self.log.frames.append(self._renderer.render().copy())
             self._next_frame = self.data.time + VIDEO_EVERY
 
@@ -137,7 +139,9 @@ class Arm:
         pose within the safety margin of something (after a release, say) the arm first
         backs straight up, where the path can start."""
         self.checker.sync(self.data, self.held)
-        if not self.checker.valid(self.q):
+        for _ in range(ESCAPE_STEPS):
+            if self.checker.valid(self.q):
+                break
             position, rotation = self.grasp_pose()
             self.move_line(position + [0, 0, ESCAPE_RISE], rotation)
             self.checker.sync(self.data, self.held)

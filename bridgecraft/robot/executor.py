@@ -27,7 +27,7 @@ from bridgecraft.config import SceneConfig
 from bridgecraft.robot.arm import TOP_DOWN, Arm, MotionError, grasp_rotation
 from bridgecraft.robot.perception import BlockEstimate, DepthCamera, deck_intervals, detect_blocks
 from bridgecraft.robot.planner import HeldBlock
-from bridgecraft.robot.scene import staging_region
+from bridgecraft.robot.scene import rays_ignore_robot, staging_region
 from bridgecraft.sim import BridgeSim
 from bridgecraft.sim.skyline import Skyline, total_variation
 
@@ -46,6 +46,11 @@ SETTLE_AFTER_PLACE = 0.6  # s
 ABUT_RANGE = 0.012
 ABUT_CLEARANCE = 0.0005
 BRIDGE_CAMERA_SIZE = (960, 1280)  # ~0.9 mm per pixel on the deck
+CRACK_GAP_TOLERANCE = 0.0012  # m: wider gaps between seen points are cracks
+CRACK_LIMIT = 0.0012  # m: a deck is slid shut against its neighbour above this
+NUDGE_LIFT = 0.004  # m: how far a deck is lifted to slide it
+HOME_TOLERANCE = 0.01  # rad
+DECK_TOP_BAND = 0.004  # m around the deck-top height that counts as a deck's top face
 DECK_GAP_TOLERANCE = 0.003  # m: nearer points belong to one surface (over 3 pixels)
 
 
@@ -57,6 +62,7 @@ class Placement:
     target: list[float] | None = None  # (x, y, z) of the block centre the arm aimed at
     position_error_m: float | None = None  # settled block centre vs target
     angle_error_deg: float | None = None  # settled long axis vs target long axis
+    crack_closed_m: float = 0.0  # a crack to a neighbouring deck that was slid shut
     planning_times_s: list[float] = field(default_factory=list)
 
 
@@ -150,17 +156,21 @@ class Builder:
     def staged_blocks(self) -> list[BlockEstimate]:
         return detect_blocks(self.camera, self.arm.data, *self.region)
 
+    def _deck_intervals(self, gap_tolerance: float) -> list[tuple[float, float]]:
+        scene = self.scene
+        deck_top = scene.cliff_height + scene.block_thickness
+        # Only the top faces: the end faces seen obliquely would fill the cracks in.
+        return deck_intervals(self.bridge_camera, self.arm.data, deck_top - DECK_TOP_BAND,
+                              deck_top + DECK_TOP_BAND, scene.block_depth / 2,
+                              gap_tolerance=gap_tolerance)
+
     def abutted_target(self, target: np.ndarray, angle: float) -> np.ndarray:
         """Shift a flat deck's target along y so that its ends touch the decks already in
         place next to them (seen by the bridge camera)."""
         if not np.isclose(np.sin(np.radians(angle)), 0.0):
             return target
         scene = self.scene
-        deck_top = scene.cliff_height + scene.block_thickness
-        intervals = deck_intervals(self.bridge_camera, self.arm.data,
-                                   deck_top - scene.block_thickness / 2,
-                                   deck_top + scene.block_thickness / 2,
-                                   scene.block_depth / 2, gap_tolerance=DECK_GAP_TOLERANCE)
+        intervals = self._deck_intervals(DECK_GAP_TOLERANCE)
         half = scene.block_length / 2
         left_end, right_end = target[1] - half, target[1] + half
         shift_left = [end + ABUT_CLEARANCE - left_end for _, end in intervals
@@ -173,6 +183,45 @@ class Builder:
         shifted = target.copy()
         shifted[1] += float(np.mean(shifts)) if shift_left and shift_right else shifts[0]
         return shifted
+
+    def close_crack(self, target: np.ndarray, angle: float) -> float:
+        """After a flat deck is placed: if the bridge camera sees a crack wider than
+        CRACK_LIMIT between it and a deck it should touch, grasp it again where it lies and
+        slide it shut. Returns the width of the crack closed (0 if none)."""
+        if not np.isclose(np.sin(np.radians(angle)), 0.0):
+            return 0.0
+        half = self.scene.block_length / 2
+        self._go_home()  # out of the bridge camera's view
+        intervals = self._deck_intervals(CRACK_GAP_TOLERANCE)
+        own = [iv for iv in intervals if iv[0] - half / 2 <= target[1] <= iv[1] + half / 2]
+        if not own:
+            return 0.0
+        start, end = own[0]
+        left = [start - e for _, e in intervals if 0 < start - e < ABUT_RANGE]
+        right = [s - end for s, _ in intervals if 0 < s - end < ABUT_RANGE]
+        if left and left[0] > CRACK_LIMIT:
+            crack, shift, center = left[0], -(left[0] - ABUT_CLEARANCE), start + half
+        elif right and right[0] > CRACK_LIMIT:
+            crack, shift, center = right[0], right[0] - ABUT_CLEARANCE, end - half
+        else:
+            return 0.0
+        arm = self.arm
+        position = np.array([0.0, center, target[2]])
+        rotation = grasp_rotation(TOP_DOWN, np.array([1.0, 0.0, 0.0]))
+        arm.move_to(arm.solve(position + [0, 0, APPROACH_DISTANCE], rotation))
+        arm.move_line(position, rotation)
+        arm.grip(True)
+        arm.move_line(position + [0, 0, NUDGE_LIFT], rotation)
+        arm.move_line(position + [0, shift, NUDGE_LIFT], rotation)
+        arm.move_line(position + [0, shift, -RELEASE_PRESS], rotation)
+        arm.grip(False)
+        arm.move_line(position + [0, shift, APPROACH_DISTANCE], rotation)
+        arm.wait(SETTLE_AFTER_PLACE)
+        return crack
+
+    def _go_home(self) -> None:
+        if np.abs(self.arm.q - self.arm.home).max() > HOME_TOLERANCE:
+            self.arm.move_to(self.arm.home)
 
     def _identify(self, estimate: BlockEstimate) -> int:
         """Which physical block the estimate is, for bookkeeping of the report only."""
@@ -268,8 +317,7 @@ class Builder:
         try:
             # Home first: out of the cameras' view, and every pick starts from the same
             # configuration (IK seeded there finds the same arm posture each time).
-            if np.abs(self.arm.q - self.arm.home).max() > 1e-2:
-                self.arm.move_to(self.arm.home)
+            self._go_home()
             target = self.abutted_target(target, instruction.angle)
             placement.target = target.tolist()
             staged = self.staged_blocks()
@@ -281,6 +329,7 @@ class Builder:
             physical = self._identify(estimate)
             self.pick(estimate, physical)
             self.place(target, target_rotation)
+            placement.crack_closed_m = self.close_crack(target, instruction.angle)
             self.physical[block] = physical
             placement.position_error_m, placement.angle_error_deg = self._error(
                 physical, target, target_rotation)
@@ -302,7 +351,8 @@ class Builder:
     def _report(self, placements: list[Placement], wall: float) -> BuildReport:
         model, data = self.arm.model, self.arm.data
         mujoco.mj_kinematics(model, data)
-        skyline = Skyline(model, self.scene, self.arm.ids.block_geoms, self.gap, self.center)
+        skyline = Skyline(model, self.scene, self.arm.ids.block_geoms, self.gap, self.center,
+                          geomgroup=rays_ignore_robot())
         heights, on_block = skyline.cast(data)
         success = bool(skyline.covered(heights, on_block).all())
         left, right = self.center - self.gap / 2, self.center + self.gap / 2

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from bridgecraft.robot.scene import PERCEPTION_SIZE
+from bridgecraft.robot.scene import PERCEPTION_SIZE, visible_options
 
 MIN_HEIGHT = 0.005  # m above the table: below this a point is table
 MAX_HEIGHT = 0.08  # m: above this it is not a lying block (the arm, say)
@@ -50,15 +50,16 @@ class DepthCamera:
         self.camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         self.height, self.width = size
         self.renderer = mujoco.Renderer(model, self.height, self.width)
+        self.options = visible_options()  # the camera sees the arm too
         fovy = np.radians(model.cam_fovy[self.camera])
         self.focal = self.height / (2 * np.tan(fovy / 2))  # pixels
 
     def capture(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """RGB image and depth (metres along the optical axis)."""
-        self.renderer.update_scene(data, camera=self.camera)
+        self.renderer.update_scene(data, camera=self.camera, scene_option=self.options)
         rgb = self.renderer.render().copy()
         self.renderer.enable_depth_rendering()
-        self.renderer.update_scene(data, camera=self.camera)
+        self.renderer.update_scene(data, camera=self.camera, scene_option=self.options)
         depth = self.renderer.render().copy()
         self.renderer.disable_depth_rendering()
         return rgb, depth

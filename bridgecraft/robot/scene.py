@@ -36,6 +36,21 @@ PERCEPTION_FOVY = 45.0
 PERCEPTION_SIZE = (480, 640)
 VIDEO_EYE, VIDEO_TARGET = (1.25, -1.05, 0.85), (0.25, 0.0, 0.1)
 ARM_PREFIX, HAND_PREFIX = "jaco/", "hand/"
+# The arm's geoms live in their own group: the success rays look through it (only blocks make
+# a bridge), while cameras and videos are told to show it (`visible_options`).
+ROBOT_GEOM_GROUP = 3
+
+
+def visible_options() -> mujoco.MjvOption:
+    options = mujoco.MjvOption()
+    options.geomgroup[ROBOT_GEOM_GROUP] = 1
+    return options
+
+
+def rays_ignore_robot() -> np.ndarray:
+    groups = np.ones(mujoco.mjNGROUP, dtype=np.uint8)
+    groups[ROBOT_GEOM_GROUP] = 0
+    return groups
 
 
 def kinova_dir() -> str:
@@ -135,6 +150,9 @@ def build_robot_scene(config: SceneConfig, gap: float, center: float = 0.0):
     for body in world.bodies:
         if body.name.startswith(ARM_PREFIX):
             body.gravcomp = 1
+    for geom in world.geoms:
+        if geom.name.startswith(ARM_PREFIX) or geom.parent.name.startswith(ARM_PREFIX):
+            geom.group = ROBOT_GEOM_GROUP
     for i in range(1, 7):
         _position_actuator(world, f"arm{i}", f"{ARM_PREFIX}joint_{i}", ARM_KP, ARM_DAMPING,
                            ARM_FORCE)

@@ -29,7 +29,7 @@ class Skyline:
     """Casts the rays for one gap; reuses its buffers across calls."""
 
     def __init__(self, model: mujoco.MjModel, config: SceneConfig, block_geoms: np.ndarray,
-                 gap: float, center: float):
+                 gap: float, center: float, geomgroup: np.ndarray | None = None):
         self.model = model
         self.config = config
         self.ys = ray_ys(config, gap, center)
@@ -38,11 +38,13 @@ class Skyline:
         self._point = np.zeros(3)
         self._point[2] = RAY_START_Z
         self._hit = np.zeros(1, dtype=np.int32)
+        self._geomgroup = geomgroup  # None: every group (mj_ray's convention)
 
     def _ray(self, data: mujoco.MjData, y: float) -> tuple[float, bool]:
         """Height of the first surface under y (0 when nothing is hit) and whether a block."""
         self._point[1] = y
-        distance = mujoco.mj_ray(self.model, data, self._point, _DOWN, None, True, -1, self._hit)
+        distance = mujoco.mj_ray(self.model, data, self._point, _DOWN, self._geomgroup, True,
+                                 -1, self._hit)
         if distance < 0:
             return 0.0, False
         return RAY_START_Z - distance, bool(self._is_block[self._hit[0]])
