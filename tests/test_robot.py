@@ -76,11 +76,12 @@ def test_planner_goes_around_an_obstacle(robot):
     data = mujoco.MjData(model)
     ik = ArmIK(model, ids)
     down = np.stack([[0, 1.0, 0], [1.0, 0, 0], [0, 0, -1.0]], axis=1)
-    start = ik.solve(np.array([0.35, -0.25, 0.15]), down, HOME).qpos
-    goal = ik.solve(np.array([0.35, 0.25, 0.15]), down, HOME).qpos
-    # A wall of a block standing upright between start and goal.
+    start = ik.solve(np.array([0.35, -0.2, 0.05]), down, HOME).qpos
+    goal = ik.solve(np.array([0.35, 0.2, 0.05]), down, HOME).qpos
+    # An obstacle exactly where the straight joint-space path puts the hand half-way.
+    middle, _ = ik.forward((start + goal) / 2)
     adr = ids.block_qpos[3]
-    data.qpos[adr:adr + 7] = [0.35, 0.0, 0.06, np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0]
+    data.qpos[adr:adr + 7] = [*middle, 1, 0, 0, 0]
     data.qpos[ids.arm_qpos] = start
     checker.sync(data, None)
     straight = [start + (goal - start) * k / 50 for k in range(51)]

@@ -68,16 +68,13 @@ class CollisionChecker:
         mujoco.mj_kinematics(self.model, data)
         mujoco.mj_collision(self.model, data)
         held_block = -2 if self.held is None else self.held.block  # -2: matches no geom
-        for contact in data.contact[:data.ncon]:
-            g1, g2 = contact.geom
-            robot1, robot2 = self.robot_geom[g1], self.robot_geom[g2]
-            held1 = self.block_of_geom[g1] == held_block
-            held2 = self.block_of_geom[g2] == held_block
-            if (robot1 and robot2) or (robot1 and held2) or (robot2 and held1):
-                continue  # within the robot, or the hand on what it holds
-            if robot1 or robot2 or held1 or held2:
-                return False
-        return True
+        pairs = data.contact.geom[:data.ncon]  # (n, 2) geom ids, vectorised: this is hot
+        robot = self.robot_geom[pairs]
+        held = self.block_of_geom[pairs] == held_block
+        allowed = ((robot[:, 0] & robot[:, 1])  # within the robot
+                   | (robot[:, 0] & held[:, 1]) | (robot[:, 1] & held[:, 0]))  # hand on block
+        involved = robot.any(axis=1) | held.any(axis=1)
+        return not bool(np.any(involved & ~allowed))
 
 
 @dataclass
