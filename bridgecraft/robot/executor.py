@@ -277,12 +277,13 @@ class Builder:
                 arm.move_line(release, rotation)
                 arm.grip(False)
                 arm.held = None
-                arm.move_line(pre_position, rotation)
             except MotionError as error:
                 last_error = error
-                if arm.held is None:
-                    raise
                 continue
+            # The block is down; if the straight retreat has no IK solution, the next planned
+            # move starts from here (backing up first when it must).
+            with contextlib.suppress(MotionError):
+                arm.move_line(pre_position, rotation)
             arm.wait(SETTLE_AFTER_PLACE)
             return
         raise MotionError(f"cannot place at {np.round(target_position, 3).tolist()}: "
