@@ -51,6 +51,7 @@ CRACK_LIMIT = 0.0012  # m: a deck is slid shut against its neighbour above this
 NUDGE_LIFT = 0.004  # m: how far a deck is lifted to slide it
 HOME_TOLERANCE = 0.01  # rad
 DECK_TOP_BAND = 0.004  # m around the deck-top height that counts as a deck's top face
+DECK_STRIP_HALF_WIDTH = 0.003  # m either side of the plane x = 0 where deck tops are measured
 DECK_GAP_TOLERANCE = 0.003  # m: nearer points belong to one surface (over 3 pixels)
 
 
@@ -159,9 +160,11 @@ class Builder:
     def _deck_intervals(self, gap_tolerance: float) -> list[tuple[float, float]]:
         scene = self.scene
         deck_top = scene.cliff_height + scene.block_thickness
-        # Only the top faces: the end faces seen obliquely would fill the cracks in.
+        # Only the top faces (end faces seen obliquely would fill the cracks in), and only
+        # near the plane of the success rays (a deck turned a little about z has ends that
+        # reach further at its edges than where the rays are).
         return deck_intervals(self.bridge_camera, self.arm.data, deck_top - DECK_TOP_BAND,
-                              deck_top + DECK_TOP_BAND, scene.block_depth / 2,
+                              deck_top + DECK_TOP_BAND, DECK_STRIP_HALF_WIDTH,
                               gap_tolerance=gap_tolerance)
 
     def abutted_target(self, target: np.ndarray, angle: float) -> np.ndarray:
@@ -169,9 +172,8 @@ class Builder:
         place next to them (seen by the bridge camera)."""
         if not np.isclose(np.sin(np.radians(angle)), 0.0):
             return target
-        scene = self.scene
         intervals = self._deck_intervals(DECK_GAP_TOLERANCE)
-        half = scene.block_length / 2
+        half = self.scene.block_length / 2
         left_end, right_end = target[1] - half, target[1] + half
         shift_left = [end + ABUT_CLEARANCE - left_end for _, end in intervals
                       if abs(end - left_end) < ABUT_RANGE]
