@@ -28,11 +28,11 @@ def build(width: float, center: float, seed: int) -> dict:
     report = Builder(SceneConfig(), width, center, seed=seed).build(design(width, center))
     return {"width": width, "center": center, "success": report.success,
             "blocks_used": report.blocks_used,
-            "placed": sum(p.status == "placed" for p in report.placements),
+            "placed": sum(p.status.startswith("placed") for p in report.placements),
             "instructions": len(report.placements),
             "planning_times_s": [t for p in report.placements for t in p.planning_times_s],
             "placement_error_max_m": report.placement_error_max_m,
-            "failures": [p.status for p in report.placements if p.status != "placed"],
+            "failures": [p.status for p in report.placements if not p.status.startswith("placed")],
             "wall_s": time.perf_counter() - start}
 
 

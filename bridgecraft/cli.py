@@ -196,7 +196,7 @@ def _save_build(report, image: Path | None, video: Path | None) -> None:
 
 
 def _build_line(width: float, report) -> str:
-    placed = sum(p.status == "placed" for p in report.placements)
+    placed = sum(p.status.startswith("placed") for p in report.placements)
     error = report.placement_error_max_m
     return (f"width {width:.3f} m: {'BUILT' if report.success else 'NOT BUILT'} by the arm, "
             f"{placed}/{len(report.placements)} instructions placed, {report.blocks_used} "

@@ -98,7 +98,7 @@ def test_builds_the_10cm_bridge():
     report = Builder(SCENE, 0.10).build(design(0.10, 0.0))
     assert report.success, report.to_dict()
     assert report.blocks_used == 1
-    assert report.placements[0].status == "placed"
+    assert report.placements[0].status.startswith("placed")
     assert report.placement_error_max_m < 0.01
     assert report.planning_time_median_s is not None
 

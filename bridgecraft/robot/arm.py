@@ -143,7 +143,10 @@ class Arm:
             if self.checker.valid(self.q):
                 break
             position, rotation = self.grasp_pose()
-            self.move_line(position + [0, 0, ESCAPE_RISE], rotation)
+            try:
+                self.move_line(position + [0, 0, ESCAPE_RISE], rotation)
+            except MotionError:
+                break  # no straight way up: let the planner report the start
             self.checker.sync(self.data, self.held)
         result = plan(self.checker, self.q, goal, self.low, self.high,
                       seed=self.seed + len(self.log.planning_times))

@@ -332,7 +332,10 @@ class Builder:
             physical = self._identify(estimate)
             self.pick(estimate, physical)
             self.place(target, target_rotation)
-            placement.crack_closed_m = self.close_crack(target, instruction.angle)
+            try:
+                placement.crack_closed_m = self.close_crack(target, instruction.angle)
+            except MotionError as error:
+                placement.status = f"placed (crack not closed: {error})"
             self.physical[block] = physical
             placement.position_error_m, placement.angle_error_deg = self._error(
                 physical, target, target_rotation)
