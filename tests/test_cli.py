@@ -62,12 +62,16 @@ def test_bad_path_writes_nothing(tmp_path):
     assert result.returncode == 2 and result.stdout == ""
 
 
-def test_demo_writes_three_pictures(tmp_path, capsys):
+@pytest.mark.slow
+def test_demo_designs_three_and_builds_one(tmp_path, capsys):
+    """The README's main job: three designed bridges and the T built by the arm."""
     assert main(["demo", "--out", str(tmp_path)]) == 0
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["bridge_10cm.gif", "bridge_10cm.png", "bridge_22cm.gif", "bridge_22cm.png",
-                     "bridge_32cm.gif", "bridge_32cm.png"]
-    assert capsys.readouterr().out.count("built with") == 3
+                     "bridge_32cm.gif", "bridge_32cm.png", "robot_build_22cm.gif",
+                     "robot_build_22cm.png"]
+    out = capsys.readouterr().out
+    assert out.count("built with") == 3 and "BUILT by the arm" in out
 
 
 def test_bench_env_smoke():
