@@ -32,7 +32,7 @@ from bridgecraft.sim import BridgeSim
 from bridgecraft.sim.skyline import Skyline, total_variation
 
 APPROACH_DISTANCE = 0.10  # m of straight-line approach and retreat along the grasp axis
-PLACE_APPROACHES = (0.10, 0.05)  # m, tried in turn: a low sideways reach is shorter
+PLACE_APPROACHES = (APPROACH_DISTANCE, 0.05)  # m, tried in turn: a low sideways reach is shorter
 PRE_PLACE_RISE = 0.02  # m: the pre-place pose is also this much higher (a sideways approach
 # would otherwise start with the block skimming the table)
 LIFT_HEIGHT = 0.15  # m above the staging table after grasping

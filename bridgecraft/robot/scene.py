@@ -93,6 +93,10 @@ def staging_positions(config: SceneConfig) -> np.ndarray:
                      np.full(count, config.block_thickness / 2)], axis=1)
 
 
+def _rgba(block: int) -> str:
+    return " ".join(map(str, BLOCK_COLORS[block % len(BLOCK_COLORS)])) + " 1"
+
+
 def _world_xml(config: SceneConfig, gap: float, center: float) -> str:
     friction = f'friction="{config.friction} 0.005 0.0001"'
     cliff_half = (CLIFF_DEPTH / 2, config.cliff_width / 2, config.cliff_height / 2)
@@ -104,7 +108,7 @@ def _world_xml(config: SceneConfig, gap: float, center: float) -> str:
     blocks = "".join(
         f'<body name="block{i}" pos="{x} {y} {z}"><freejoint name="block{i}"/>'
         f'<geom name="block{i}" type="box" size="{half[0]} {half[1]} {half[2]}" '
-        f'density="{config.density}" rgba="{" ".join(map(str, BLOCK_COLORS[i % 7]))} 1" '
+        f'density="{config.density}" rgba="{_rgba(i)}" '
         f'{friction}/></body>'
         for i, (x, y, z) in enumerate(staging_positions(config)))
     cam_x, cam_y, cam_z = PERCEPTION_CAMERA_POS
