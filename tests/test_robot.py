@@ -5,7 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from bridgecraft.blueprint import Instruction
+from bridgecraft.blueprint import Instruction, load_blueprint, save_blueprint
 from bridgecraft.config import SceneConfig
 from bridgecraft.design import design
 from bridgecraft.robot.executor import Builder, effective_targets
@@ -101,6 +101,15 @@ def test_builds_the_10cm_bridge():
     assert report.placements[0].status.startswith("placed")
     assert report.placement_error_max_m < 0.01
     assert report.planning_time_median_s is not None
+
+
+def test_blueprint_json_round_trip(tmp_path):
+    instructions = design(0.32, 0.0)
+    save_blueprint(tmp_path / "b.json", instructions)
+    assert load_blueprint(tmp_path / "b.json") == instructions
+    (tmp_path / "bad.json").write_text('[{"block": 0, "y": 0.1}]')
+    with pytest.raises(ValueError, match="needs numeric block, y, z and angle"):
+        load_blueprint(tmp_path / "bad.json")
 
 
 def test_blueprint_with_a_missing_block_is_refused():

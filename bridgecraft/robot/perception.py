@@ -32,16 +32,6 @@ class BlockEstimate:
     extents: np.ndarray  # (2,) length along the axis and width across it, of the top face
     pixels: int
 
-    @property
-    def yaw(self) -> float:
-        """Angle of the long axis about z, in (-pi/2, pi/2]."""
-        angle = float(np.arctan2(self.axis[1], self.axis[0]))
-        if angle <= -np.pi / 2:
-            angle += np.pi
-        elif angle > np.pi / 2:
-            angle -= np.pi
-        return angle
-
 
 class DepthCamera:
     def __init__(self, model: mujoco.MjModel, camera: str = "perception",
