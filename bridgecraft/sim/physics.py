@@ -253,10 +253,11 @@ class BridgeSim:
         """Teleport, lifting until nothing is penetrated; returns the lift in metres."""
         geom = int(self.ids.block_geoms[block])
         obstacles = self._obstacle_geoms(block)
-        # Above the highest obstacle top the block is certainly free: the lift ends there.
-        tops = [self.config.cliff_height]
-        tops += [self.data.geom_xpos[g, 2] + self.model.geom_rbound[g] for g in obstacles[3:]]
-        ceiling = max(z, max(tops) + self._bound_radius)
+        # Above the cliffs and every other block the lifted block is certainly free.
+        others = self.ids.block_geoms[self.active & (np.arange(len(self.active)) != block)]
+        block_tops = self.data.geom_xpos[others, 2] + self.model.geom_rbound[others]
+        highest = float(np.max(block_tops, initial=self.config.cliff_height))
+        ceiling = max(z, highest + self._bound_radius)
         lift = 0.0
         self._set_pose(block, y, z, angle_rad)
         while z + lift < ceiling and self._penetrates(geom, obstacles):
