@@ -22,6 +22,7 @@ import torch
 
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.env import BridgeEnv
+from bridgecraft.env.observation import OBJECT_DIM
 
 
 @dataclass
@@ -113,9 +114,7 @@ class ParallelEnvs:
         scene = scene if scene is not None else SceneConfig()
         task = task if task is not None else TaskConfig()
         self.num_envs = num_envs
-        probe = BridgeEnv(scene, task)
-        self.observation_shape = probe.observation_space.shape
-        self.action_nvec = probe.action_space.nvec
+        self.observation_shape = (scene.num_blocks + 2, OBJECT_DIM)
         self._local: _EnvSlice | None = None
         self._connections = []
         self._processes = []

@@ -120,9 +120,7 @@ class BridgeSim:
         rule. Tests use it to show that what `place` called still stays still."""
         steps = round(seconds / self.config.timestep)
         mujoco.mj_step(self.model, self.data, nstep=steps)
-        leaving = self._blocks_outside_valley()
-        for block in leaving:
-            self._park(block)
+        leaving = self._reset_blocks_outside_valley()
         mujoco.mj_kinematics(self.model, self.data)
         return PlaceResult(steps, False, 0.0, False, tuple(leaving))
 
@@ -302,16 +300,15 @@ class BridgeSim:
             steps, cap_hit, round_peak = self._settle(self.config.max_settle_steps - total_steps)
             total_steps += steps
             peak = max(peak, round_peak)
-            leaving = self._blocks_outside_valley()
-            for block in leaving:
-                self._park(block)
+            leaving = self._reset_blocks_outside_valley()
             reset_blocks.extend(leaving)
             if not leaving or not self.active.any() or total_steps >= self.config.max_settle_steps:
                 break
         mujoco.mj_kinematics(self.model, self.data)
         return total_steps, cap_hit, tuple(reset_blocks), peak
 
-    def _blocks_outside_valley(self) -> list[int]:
+    def _reset_blocks_outside_valley(self) -> list[int]:
+        """The reset rule: park every block whose footprint left the valley; returns them."""
         mujoco.mj_kinematics(self.model, self.data)
         leaving = []
         for block in np.flatnonzero(self.active):
@@ -320,6 +317,8 @@ class BridgeSim:
             half_y = float(np.abs(rot[1]) @ self._block_half)
             if not self._overlaps_valley(float(self.data.geom_xpos[geom, 1]), half_y):
                 leaving.append(int(block))
+        for block in leaving:
+            self._park(block)
         return leaving
 
 
