@@ -1,8 +1,11 @@
-"""Build oracle blueprints with the arm over random widths of the task space.
+"""Build designed bridges with the arm over random widths of the task space.
 
-    .venv/bin/python benchmarks/robot_builds.py [--count 20] [--seed 0] [--json FILE]
+    .venv/bin/python benchmarks/robot_builds.py [--designer oracle|policy] [--count 20]
+        [--seed 0] [--json FILE]
 
-Reports, over the widths whose blueprint succeeds in the design simulator, the share the arm
+The designer (the oracle, or the shipped policy) designs each width in the design simulator;
+the arm builds the structure the design leaves standing (`final_structure`), as
+`bridgecraft build` does. Reports, over the widths whose design stands, the share the arm
 builds standing (the same ray-cast test), the median RRT-Connect planning time per move and
 the largest placement error, plus the three paper widths (0.10, 0.22, 0.32 m).
 """
@@ -15,18 +18,28 @@ import time
 
 import numpy as np
 
+from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
 from bridgecraft.config import SceneConfig, TaskConfig
-from bridgecraft.design import design
+from bridgecraft.design.episode import make_designer, run_design
+from bridgecraft.design.structure import final_structure
 from bridgecraft.env.tasks import gap_range
 from bridgecraft.robot.executor import Builder
 
 PAPER_WIDTHS = (0.10, 0.22, 0.32)
 
 
-def build(width: float, center: float, seed: int) -> dict:
+def build(width: float, center: float, seed: int, designer) -> dict:
     start = time.perf_counter()
-    report = Builder(SceneConfig(), width, center, seed=seed).build(design(width, center))
-    return {"width": width, "center": center, "success": report.success,
+    scene = SceneConfig()
+    designed = run_design(width, designer, center=center)
+    if not designed.success:
+        return {"width": width, "center": center, "design_success": False, "success": None,
+                "planning_times_s": [], "placement_error_max_m": None, "placed": 0,
+                "instructions": 0, "failures": [], "wall_s": time.perf_counter() - start}
+    structure = final_structure(designed.instructions, scene, width, center)
+    report = Builder(scene, width, center, seed=seed).build(structure)
+    return {"width": width, "center": center, "design_success": True,
+            "design_blocks": designed.blocks_used, "success": report.success,
             "blocks_used": report.blocks_used,
             "placed": sum(p.status.startswith("placed") for p in report.placements),
             "instructions": len(report.placements),
@@ -41,7 +54,11 @@ def main() -> None:
     parser.add_argument("--count", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", default=None)
+    parser.add_argument("--designer", choices=["oracle", "policy"], default="oracle")
+    parser.add_argument("--checkpoint", default=str(SHIPPED_MODEL))
     args = parser.parse_args()
+    designer = (PolicyDesigner(args.checkpoint) if args.designer == "policy"
+                else make_designer("oracle"))
     rng = np.random.default_rng(args.seed)
     scene, task = SceneConfig(), TaskConfig()
     cases = [(w, 0.0) for w in PAPER_WIDTHS]
@@ -50,17 +67,20 @@ def main() -> None:
               for _ in range(args.count)]
     rows = []
     for i, (width, center) in enumerate(cases):
-        row = build(width, center, seed=args.seed + i)
+        row = build(width, center, seed=args.seed + i, designer=designer)
         rows.append(row)
-        print(f"width {width:.3f} center {center:+.3f}: "
-              f"{'built' if row['success'] else 'NOT built'}, {row['placed']}/"
+        verdict = ("design does not stand" if not row["design_success"] else
+                   "built" if row["success"] else "NOT built")
+        print(f"width {width:.3f} center {center:+.3f}: {verdict}, {row['placed']}/"
               f"{row['instructions']} placed, max error "
               f"{(row['placement_error_max_m'] or 0) * 1000:.1f} mm, {row['wall_s']:.0f} s "
               f"{row['failures']}", flush=True)
-    random_rows = rows[len(PAPER_WIDTHS):]
+    random_rows = [r for r in rows[len(PAPER_WIDTHS):] if r["design_success"]]
     times = [t for r in rows for t in r["planning_times_s"]]
     summary = {
-        "random_widths": len(random_rows),
+        "designer": args.designer,
+        "random_widths": args.count,
+        "random_designs_standing": len(random_rows),
         "random_built_rate": float(np.mean([r["success"] for r in random_rows])),
         "paper_widths_built": {r["width"]: r["success"] for r in rows[:len(PAPER_WIDTHS)]},
         "planning_time_median_s": float(np.median(times)),

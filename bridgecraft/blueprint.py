@@ -43,3 +43,11 @@ def load_blueprint(path: str | Path) -> list[Instruction]:
     if not isinstance(items, list):
         raise ValueError(f"blueprint {path} must hold a JSON list of instructions")
     return [Instruction.from_dict(item) for item in items]
+
+
+def check_blocks(instructions: list[Instruction], num_blocks: int) -> None:
+    """ValueError naming the first instruction whose block does not exist."""
+    for instruction in instructions:
+        if not 0 <= instruction.block < num_blocks:
+            raise ValueError(f"blueprint instruction {instruction} names block "
+                             f"{instruction.block}; valid blocks are 0..{num_blocks - 1}")

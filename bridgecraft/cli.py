@@ -1,4 +1,4 @@
-"""Command line: `bridgecraft design | build | demo | train | evaluate | plot | bench ...`.
+"""Command line: `bridgecraft design | build | demo | train | evaluate | ablation | plot | bench`.
 
 Bad input ends with one line on stderr that names the value and the valid range, and exit
 status 2; nothing is written before the input has been checked.
@@ -48,8 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     design = commands.add_parser("design", help="design a bridge for one cliff distance")
     design.add_argument("--width", type=_width, required=True, help="gap in metres")
-    design.add_argument("--designer", default="oracle", help="oracle or policy")
-    design.add_argument("--checkpoint", type=Path, help="model or checkpoint of the policy")
+    design.add_argument("--designer", default="policy",
+                        help="policy (default: the shipped trained model) or oracle")
+    design.add_argument("--checkpoint", type=Path,
+                        help="model or checkpoint of the policy (default: models/ppg_shared.pt)")
     design.add_argument("--stochastic", action="store_true", help="sample the policy")
     design.add_argument("--center", type=float, default=0.0, help="y of the gap's middle")
     design.add_argument("--seed", type=int, default=0)
@@ -64,8 +66,10 @@ def build_parser() -> argparse.ArgumentParser:
     build = commands.add_parser("build", help="design (or load) a blueprint and build it with "
                                 "the simulated Jaco arm")
     build.add_argument("--width", type=_width, required=True, help="gap in metres")
-    build.add_argument("--designer", default="oracle", help="oracle or policy")
-    build.add_argument("--checkpoint", type=Path, help="model or checkpoint of the policy")
+    build.add_argument("--designer", default="policy",
+                       help="policy (default: the shipped trained model) or oracle")
+    build.add_argument("--checkpoint", type=Path,
+                       help="model or checkpoint of the policy (default: models/ppg_shared.pt)")
     build.add_argument("--blueprint", type=Path, help="JSON list of {block, y, z, angle}")
     build.add_argument("--center", type=float, default=0.0)
     build.add_argument("--seed", type=int, default=0)
@@ -99,6 +103,21 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--seed", type=int, default=0)
     evaluate.add_argument("--stochastic", action="store_true")
     evaluate.add_argument("--json", action="store_true")
+
+    ablation = commands.add_parser("ablation", help="the paper's Table I: train its five "
+                                   "variants over seeds at one budget, write the table")
+    ablation.add_argument("--out", type=Path, required=True, help="directory of the runs")
+    ablation.add_argument("--total-steps", type=int, default=5_000_000,
+                          help="env steps per run (default 5e6, the shipped model's budget)")
+    ablation.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ablation.add_argument("--variants", nargs="+", default=None,
+                          help="default: all five, PPG shared first")
+    ablation.add_argument("--set", action="append", default=[], metavar="FIELD=JSON",
+                          help="a TrainConfig field for every run (repeatable)")
+    ablation.add_argument("--episodes", type=int, default=100, help="hard cases evaluated")
+    ablation.add_argument("--report-only", action="store_true",
+                          help="train nothing; evaluate the runs there are")
+    ablation.add_argument("--no-progress", action="store_true")
 
     plot = commands.add_parser("plot", help="learning curves of run directories")
     plot.add_argument("runs", type=Path, nargs="+")
@@ -158,6 +177,7 @@ def _build(args) -> int:
     from bridgecraft.blueprint import load_blueprint
     from bridgecraft.design.episode import make_designer, run_design
     from bridgecraft.design.oracle import DesignError
+    from bridgecraft.design.structure import final_structure
     from bridgecraft.robot.executor import Builder
     from bridgecraft.sim.render import IMAGE_SUFFIXES, VIDEO_SUFFIXES
 
@@ -173,14 +193,19 @@ def _build(args) -> int:
                 designer = make_designer(args.designer)
             designed = run_design(args.width, designer, center=args.center, seed=args.seed)
             instructions = designed.instructions
+        # The arm builds what the blueprint leaves standing (a policy's moves and removals
+        # of blocks already placed are design steps, not construction steps).
+        structure = final_structure(instructions, scene, args.width, args.center)
         builder = Builder(scene, args.width, args.center, seed=args.seed,
                           record=bool(args.image or args.video))
-        report = builder.build(instructions)
+        report = builder.build(structure)
     except (DesignError, ValueError) as error:
         raise BadInput(str(error)) from None
     _save_build(report, args.image, args.video)
     result = {"width": args.width, "designer": None if designed is None else designed.designer,
               "design_success": None if designed is None else designed.success,
+              "blueprint_instructions": len(instructions),
+              "structure": [i.to_dict() for i in structure],
               **report.to_dict()}
     print(json.dumps(result) if args.json else _build_line(args.width, report))
     return 0 if report.success else 1
@@ -206,10 +231,13 @@ def _build_line(width: float, report) -> str:
 
 
 def _policy_designer(checkpoint: Path | None, stochastic: bool, seed: int):
-    from bridgecraft.agents.designer import PolicyDesigner
+    from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
 
     if checkpoint is None:
-        raise BadInput("--designer policy needs --checkpoint PATH (a model.pt or checkpoint.pt)")
+        if not SHIPPED_MODEL.is_file():
+            raise BadInput(f"the shipped model {SHIPPED_MODEL} is missing; pass --checkpoint "
+                           f"PATH or --designer oracle")
+        checkpoint = SHIPPED_MODEL
     if not checkpoint.is_file():
         raise BadInput(f"--checkpoint {checkpoint} does not exist")
     return PolicyDesigner(checkpoint, stochastic=stochastic, seed=seed)
@@ -224,29 +252,41 @@ def _summary_line(outcome) -> str:
 
 def _demo(args) -> int:
     from bridgecraft.design.episode import make_designer, run_design
-    from bridgecraft.sim.render import save_image, save_video
+    from bridgecraft.design.structure import final_structure
+    from bridgecraft.robot.executor import Builder
 
     if args.out.exists() and not args.out.is_dir():
         raise BadInput(f"--out {args.out} exists and is not a directory")
-    all_built = True
+    policy = _policy_designer(None, stochastic=False, seed=0)
+    standing = {}
     for width in DEMO_WIDTHS:
-        outcome = run_design(width, make_designer("oracle"), record=True)
-        image = args.out / f"bridge_{round(width * 100)}cm.png"
-        video = image.with_suffix(".gif")
-        save_image(image, outcome.frames[-1])
-        save_video(video, outcome.frames)
-        print(f"{_summary_line(outcome)}  -> {image}, {video}")
-        all_built &= outcome.success
-    from bridgecraft.robot.executor import Builder
-
+        stem = args.out / f"bridge_{round(width * 100)}cm"
+        outcome = run_design(width, policy, record=True)
+        print(f"{_summary_line(outcome)}  -> {_save_design(outcome, stem)}")
+        if not outcome.success:  # shown as it is, then the oracle's design beside it
+            outcome = run_design(width, make_designer("oracle"), record=True)
+            print(f"  the policy's bridge does not stand; the oracle's: {_summary_line(outcome)}"
+                  f"  -> {_save_design(outcome, stem.with_name(stem.name + '_oracle'))}")
+        standing[width] = outcome
     width = DEMO_BUILD_WIDTH
-    blueprint = run_design(width, make_designer("oracle")).instructions
+    chosen = standing[width]
+    blueprint = final_structure(chosen.instructions, SceneConfig(), width)
     report = Builder(SceneConfig(), width, record=True).build(blueprint)
     image = args.out / f"robot_build_{round(width * 100)}cm.png"
     video = image.with_suffix(".gif")
     _save_build(report, image, video)
-    print(f"{_build_line(width, report)}  -> {image}, {video}")
-    return 0 if all_built and report.success else 1
+    print(f"{_build_line(width, report)} ({chosen.designer}'s design)  -> {image}, {video}")
+    all_stand = all(outcome.success for outcome in standing.values())
+    return 0 if all_stand and report.success else 1
+
+
+def _save_design(outcome, stem: Path) -> str:
+    from bridgecraft.sim.render import save_image, save_video
+
+    image, video = stem.with_suffix(".png"), stem.with_suffix(".gif")
+    save_image(image, outcome.frames[-1])
+    save_video(video, outcome.frames)
+    return f"{image}, {video}"
 
 
 def _train_config(args):
@@ -257,7 +297,13 @@ def _train_config(args):
              "curriculum": args.curriculum, "total_steps": args.total_steps,
              "workers": args.workers, "num_envs": args.num_envs, "seed": args.seed}
     values.update({k: v for k, v in flags.items() if v is not None})
-    for item in args.set:
+    values.update(_set_values(args.set))
+    return TrainConfig.from_dict(values)
+
+
+def _set_values(items: list[str]) -> dict:
+    values = {}
+    for item in items:
         key, separator, text = item.partition("=")
         if not separator:
             raise BadInput(f"--set expects FIELD=VALUE, got {item!r}")
@@ -265,7 +311,30 @@ def _train_config(args):
             values[key] = json.loads(text)
         except json.JSONDecodeError:
             values[key] = text  # a bare string
-    return TrainConfig.from_dict(values)
+    return values
+
+
+def _ablation(args) -> int:
+    from bridgecraft.agents.ablation import VARIANTS, format_table, run_ablation, write_report
+    from bridgecraft.agents.train_config import TrainConfig
+
+    variants = args.variants if args.variants is not None else list(VARIANTS)
+    if args.episodes < 1:
+        raise BadInput(f"--episodes must be >= 1, got {args.episodes}")
+    if len(set(args.seeds)) != len(args.seeds):
+        raise BadInput(f"--seeds must be distinct, got {args.seeds}")
+    try:
+        base = TrainConfig.from_dict({**_set_values(args.set), "total_steps": args.total_steps})
+        if not args.report_only:
+            run_ablation(base, args.out, variants, args.seeds, progress=not args.no_progress)
+        elif not args.out.is_dir():
+            raise ValueError(f"--report-only: {args.out} is not a directory of runs")
+        table = write_report(args.out, variants, args.seeds, episodes=args.episodes)
+    except ValueError as error:
+        raise BadInput(str(error)) from None
+    print(format_table(table), end="")
+    print(f"-> {args.out / 'table.md'}, {args.out / 'table.json'}, {args.out / 'curves.png'}")
+    return 0
 
 
 def _train(args) -> int:
@@ -344,7 +413,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         handler = {"design": _design, "demo": _demo, "bench": _bench, "train": _train,
-                   "evaluate": _evaluate, "plot": _plot, "build": _build}[args.command]
+                   "evaluate": _evaluate, "plot": _plot, "build": _build,
+                   "ablation": _ablation}[args.command]
         return handler(args)
     except BadInput as error:
         print(f"bridgecraft: error: {error}", file=sys.stderr)

@@ -7,7 +7,9 @@ import sys
 import imageio.v3 as iio
 import pytest
 
+from bridgecraft.agents import designer
 from bridgecraft.cli import main
+from bridgecraft.config import TaskConfig
 
 
 def run_cli(*args):
@@ -16,7 +18,7 @@ def run_cli(*args):
 
 
 def test_design_json(capsys):
-    assert main(["design", "--width", "0.22", "--json"]) == 0
+    assert main(["design", "--width", "0.22", "--designer", "oracle", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     for key in ("width", "designer", "success", "blocks_used", "flatness", "instructions"):
         assert key in out
@@ -26,7 +28,8 @@ def test_design_json(capsys):
 
 def test_design_writes_image_and_video(tmp_path, capsys):
     image, video = tmp_path / "a" / "b.png", tmp_path / "c.gif"
-    assert main(["design", "--width", "0.32", "--image", str(image), "--video", str(video)]) == 0
+    assert main(["design", "--width", "0.32", "--designer", "oracle", "--image", str(image),
+                 "--video", str(video)]) == 0
     assert "built with 5 blocks" in capsys.readouterr().out
     assert iio.imread(image).shape == (480, 640, 3)
     assert iio.imread(video, index=None).shape[0] == 6  # initial frame + one per instruction
@@ -34,7 +37,8 @@ def test_design_writes_image_and_video(tmp_path, capsys):
 
 def test_design_mp4(tmp_path):
     video = tmp_path / "d.mp4"
-    assert main(["design", "--width", "0.10", "--video", str(video)]) == 0
+    assert main(["design", "--width", "0.10", "--designer", "oracle", "--video",
+                 str(video)]) == 0
     assert video.stat().st_size > 1000
 
 
@@ -62,16 +66,32 @@ def test_bad_path_writes_nothing(tmp_path):
     assert result.returncode == 2 and result.stdout == ""
 
 
+def test_design_uses_the_shipped_model_by_default(capsys):
+    assert main(["design", "--width", "0.10", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["designer"] == "policy" and len(out["instructions"]) == TaskConfig().horizon
+
+
+def test_missing_shipped_model_is_one_clear_error(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(designer, "SHIPPED_MODEL", tmp_path / "gone.pt")
+    assert main(["design", "--width", "0.10"]) == 2
+    assert "gone.pt is missing; pass --checkpoint PATH or --designer oracle" in (
+        capsys.readouterr().err)
+
+
 @pytest.mark.slow
 def test_demo_designs_three_and_builds_one(tmp_path, capsys):
-    """The README's main job: three designed bridges and the T built by the arm."""
+    """The README's main job: the shipped policy designs the paper's three bridges (the
+    oracle's design is shown beside any that does not stand) and the arm builds the T."""
     assert main(["demo", "--out", str(tmp_path)]) == 0
-    names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["bridge_10cm.gif", "bridge_10cm.png", "bridge_22cm.gif", "bridge_22cm.png",
-                     "bridge_32cm.gif", "bridge_32cm.png", "robot_build_22cm.gif",
-                     "robot_build_22cm.png"]
+    names = {p.name for p in tmp_path.iterdir()}
+    for stem in ("bridge_10cm", "bridge_22cm", "bridge_32cm", "robot_build_22cm"):
+        assert {f"{stem}.png", f"{stem}.gif"} <= names
     out = capsys.readouterr().out
-    assert out.count("built with") == 3 and "BUILT by the arm" in out
+    designs = [line for line in out.splitlines() if line.startswith("width")]
+    assert sum("policy:" in line for line in designs) == 3
+    assert out.count("built with") + out.count("FAILED with") == 3 + out.count("the oracle's:")
+    assert "BUILT by the arm" in out
 
 
 def test_bench_env_smoke():

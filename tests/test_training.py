@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 
+from bridgecraft.agents.ablation import VARIANTS, schedule
 from bridgecraft.agents.checkpoint import load_policy, save_model
 from bridgecraft.agents.evaluate import evaluate
 from bridgecraft.agents.rollout import ParallelEnvs, collect
@@ -18,9 +19,10 @@ from bridgecraft.agents.train_config import TrainConfig
 from bridgecraft.config import TaskConfig
 
 TINY = dict(num_envs=4, n_steps=8, n_minibatches=2, n_epochs=1, ppg_aux_epochs=1,
-            checkpoint_every=1, workers=0, total_steps=10**9)
+            checkpoint_every=1, workers=0, total_steps=10**9, eval_every=2, eval_episodes=2)
 TIMING = ("wall_clock_s", "collect_env_steps_per_s", "update_samples_per_s",
-          "train_env_steps_per_s")
+          "train_env_steps_per_s", "eval_s")
+EVALUATION = ("eval_hard_success", "eval_mean_return", "eval_mean_blocks_used", "eval_s")
 
 
 class ConstantValuePolicy:
@@ -97,6 +99,32 @@ def test_resume_continues_exactly(tmp_path, algo, workers):
     assert a["curriculum"] == b["curriculum"]
 
 
+def test_evaluation_during_training_changes_nothing_else(tmp_path):
+    train(TrainConfig(**TINY), tmp_path / "with", progress=False, max_iterations=2)
+    train(TrainConfig(**{**TINY, "eval_every": 0}), tmp_path / "without", progress=False,
+          max_iterations=2)
+    with_eval, without = progress_rows(tmp_path / "with"), progress_rows(tmp_path / "without")
+    assert [r["eval_hard_success"] for r in with_eval] == ["", with_eval[1]["eval_hard_success"]]
+    assert 0 <= float(with_eval[1]["eval_hard_success"]) <= 1
+    assert [{k: v for k, v in r.items() if k not in EVALUATION} for r in with_eval] == without
+    a = torch.load(tmp_path / "with" / "checkpoint.pt", weights_only=True)
+    b = torch.load(tmp_path / "without" / "checkpoint.pt", weights_only=True)
+    for key in a["policy"]:
+        torch.testing.assert_close(a["policy"][key], b["policy"][key], rtol=0, atol=0)
+
+
+def test_resume_of_an_older_log_adds_the_new_columns(tmp_path):
+    train(TrainConfig(**{**TINY, "eval_every": 0}), tmp_path, progress=False, max_iterations=1)
+    config = json.loads((tmp_path / "config.json").read_text())
+    saved = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    saved["train_config"]["eval_every"] = 1
+    torch.save(saved, tmp_path / "checkpoint.pt")
+    train(None, tmp_path, resume=True, progress=False, max_iterations=2)
+    rows = progress_rows(tmp_path)
+    assert len(rows) == 2 and rows[0]["eval_hard_success"] == ""
+    assert rows[1]["eval_hard_success"] != "" and config["eval_every"] == 0
+
+
 def test_new_run_refuses_an_existing_one(tmp_path):
     config = TrainConfig(**TINY)
     train(config, tmp_path, progress=False, max_iterations=1)
@@ -134,7 +162,7 @@ def test_ppg_learns_narrow_gaps(tmp_path):
     """From scratch, ~70 s on 2 cores: one block bridges every gap of [0.5 l, 0.75 l]."""
     config = TrainConfig(algo="ppg", num_envs=16, n_steps=32, n_minibatches=4, n_epochs=4,
                          lr=1e-3, curriculum=False, task=NARROW, seed=0, workers=2,
-                         total_steps=60 * 16 * 32, checkpoint_every=100)
+                         total_steps=60 * 16 * 32, checkpoint_every=100, eval_every=0)
     untrained = evaluate(make_policy(config), config.scene_config(), config.task_config(),
                          cases="all", episodes=50, seed=123)
     train(config, tmp_path, progress=False)
@@ -178,11 +206,39 @@ def test_cli_train_evaluate_design_plot(tmp_path):
     (["train", "--algo", "a2c", "--out", "x"], "invalid choice: 'a2c'"),
     (["train", "--out", "/tmp/none-such-run", "--resume"], "no checkpoint.pt in"),
     (["train", "--out", "x", "--set", "n_epochs"], "--set expects FIELD=VALUE"),
+    (["ablation", "--out", "x", "--variants", "a2c"], "unknown variant(s) ['a2c']"),
+    (["ablation", "--out", "/none/x", "--report-only"], "is not a directory of runs"),
     (["train", "--out", "x", "--set", "epochs=3"], "unknown training option(s) ['epochs']"),
     (["evaluate", "--checkpoint", "/none/model.pt"], "does not exist"),
-    (["design", "--width", "0.2", "--designer", "policy"], "needs --checkpoint"),
+    (["design", "--width", "0.2", "--checkpoint", "/none/model.pt"], "does not exist"),
 ])
 def test_cli_bad_training_input(args, message):
     result = run_cli(*args)
     assert result.returncode == 2
     assert message in result.stderr and "Traceback" not in result.stderr
+
+
+def test_ablation_schedule_puts_ppg_shared_seeds_first():
+    order = schedule(["a", "b", "c"], [0, 1])
+    assert order == [("a", 0), ("a", 1), ("b", 0), ("c", 0), ("b", 1), ("c", 1)]
+
+
+def test_cli_ablation_runs_every_variant_and_writes_the_table(tmp_path):
+    sets = [f"--set={k}={json.dumps(v)}" for k, v in TINY.items() if k != "total_steps"]
+    result = run_cli("ablation", "--out", str(tmp_path), "--total-steps", "32", "--seeds", "0",
+                     "--episodes", "2", "--no-progress", *sets)
+    assert result.returncode == 0, result.stderr
+    table = json.loads((tmp_path / "table.json").read_text())
+    assert [r["variant"] for r in table["rows"]] == list(VARIANTS)
+    for row in table["rows"]:
+        assert row["seeds"] == 1 and 0 <= row["mean"] <= 1
+        assert row["runs"][0]["finished"] and row["runs"][0]["env_steps"] == 32
+    no_cl = json.loads((tmp_path / "ppg_shared_no_cl_s0" / "config.json").read_text())
+    assert no_cl["curriculum"] is False and no_cl["algo"] == "ppg"
+    markdown = (tmp_path / "table.md").read_text()
+    assert "0.803 ± 0.091" in markdown and "ppo_dual" in markdown
+    assert (tmp_path / "curves.png").stat().st_size > 10_000
+    again = run_cli("ablation", "--out", str(tmp_path), "--seeds", "0", "--episodes", "2",
+                    "--report-only")  # finished runs are not trained again
+    assert again.returncode == 0, again.stderr
+    assert "ppg_shared_no_cl" in again.stdout

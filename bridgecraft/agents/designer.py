@@ -10,6 +10,10 @@ import torch
 from bridgecraft.agents.checkpoint import load_policy
 from bridgecraft.env import BridgeEnv
 
+# The trained model shipped in the repository (models/README.md says how it was trained);
+# `bridgecraft design`, `build` and `demo` use it unless told otherwise.
+SHIPPED_MODEL = Path(__file__).resolve().parents[2] / "models" / "ppg_shared.pt"
+
 
 class PolicyDesigner:
     """Acts for the whole horizon, deterministically unless `stochastic`."""

@@ -1,8 +1,10 @@
-"""Learning curves from run directories: hard-case success and episode return vs env steps.
+"""Learning curves from run directories vs env steps: deterministic success on the fixed
+hard cases (where the run evaluated them), training success on hard cases, episode return.
 
 Runs with the same configuration apart from the seed form one curve: the mean over seeds,
-with a band of one standard deviation, on a common grid of env steps (each run's curve is
-smoothed with a moving average over `smooth` iterations and interpolated onto the grid).
+with a band of one standard deviation, on a common grid of env steps (each run's training
+curves are smoothed with a moving average over `smooth` iterations; evaluations are used
+as they are; both are interpolated onto the grid).
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-CURVES = (("hard_success_rate", "success rate on hard cases"),
-          ("episode_return", "mean episode return"))
+# column, title, smoothed
+CURVES = (("eval_hard_success", "success on the 100 hard cases (deterministic)", False),
+          ("hard_success_rate", "training success on hard cases (sampled)", True),
+          ("episode_return", "mean training episode return", True))
 
 
 def run_label(run_dir: Path) -> str:
@@ -41,7 +45,7 @@ def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
         return np.array([float(r[name]) if r.get(name) not in (None, "") else np.nan
                          for r in rows])
 
-    return {"env_steps": column("env_steps"), **{key: column(key) for key, _ in CURVES}}
+    return {"env_steps": column("env_steps"), **{key: column(key) for key, _, _ in CURVES}}
 
 
 def _smooth(values: np.ndarray, window: int) -> np.ndarray:
@@ -62,20 +66,28 @@ def plot_runs(run_dirs: list[Path], out: Path, smooth: int = 5) -> Path:
     for run_dir in run_dirs:
         groups[run_label(run_dir)].append(read_progress(run_dir))
     figure, axes = plt.subplots(1, len(CURVES), figsize=(6 * len(CURVES), 4))
-    for axis, (key, title) in zip(axes, CURVES):
+    for axis, (key, title, smoothed) in zip(axes, CURVES):
         for label, runs in sorted(groups.items()):
-            end = min(r["env_steps"][-1] for r in runs)
-            grid = np.linspace(0, end, 200)
-            curves = np.stack([np.interp(grid, r["env_steps"], _smooth(r[key], smooth))
-                               for r in runs])
+            # Each run's points where the column has values (evaluations are periodic).
+            series = [(r["env_steps"][~np.isnan(r[key])],
+                       (_smooth(r[key], smooth) if smoothed else r[key])[~np.isnan(r[key])])
+                      for r in runs]
+            series = [(x, y) for x, y in series if len(x)]
+            if not series:
+                continue
+            end = min(x[-1] for x, _ in series)
+            grid = np.linspace(min(x[0] for x, _ in series), end, 200)
+            curves = np.stack([np.interp(grid, x, y) for x, y in series])
             mean, std = np.nanmean(curves, axis=0), np.nanstd(curves, axis=0)
-            axis.plot(grid, mean, label=f"{label} ({len(runs)} seed{'s' * (len(runs) > 1)})")
+            axis.plot(grid, mean, label=f"{label} ({len(series)} seed"
+                                        f"{'s' * (len(series) > 1)})")
             axis.fill_between(grid, mean - std, mean + std, alpha=0.2)
         axis.set_xlabel("env steps")
         axis.set_title(title)
         axis.grid(alpha=0.3)
-    axes[0].set_ylim(-0.02, 1.02)
-    axes[0].legend()
+    for axis in axes[:2]:
+        axis.set_ylim(-0.02, 1.02)
+    axes[1].legend()
     figure.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(out, dpi=120)

@@ -5,6 +5,8 @@ events under `tb/`, `checkpoint.pt` (the latest, every `checkpoint_every` iterat
 the end) and `model.pt` (the final policy alone). `resume=True` restores everything from
 `checkpoint.pt` — policy, optimisers, curriculum, RNGs and every environment's episode in
 progress — and continues as if never stopped; rows logged after that checkpoint are dropped.
+Every `eval_every` iterations the policy is also evaluated deterministically on the fixed
+hard cases (`eval_*` columns); that touches no training state, so it changes nothing else.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import torch
 
 from bridgecraft.agents import checkpoint as ckpt
 from bridgecraft.agents.curriculum import NO_CURRICULUM_P, AdaptiveCurriculum, CurriculumConfig
+from bridgecraft.agents.evaluate import evaluate
 from bridgecraft.agents.policy import BlueprintPolicy, PolicyConfig
 from bridgecraft.agents.ppg import PPG
 from bridgecraft.agents.ppo import PPO
@@ -74,18 +77,19 @@ class _Logger:
     def _rewrite(self) -> None:
         with self.path.open("w", newline="") as handle:
             if self.fieldnames:
-                writer = csv.DictWriter(handle, self.fieldnames, extrasaction="ignore")
+                writer = csv.DictWriter(handle, self.fieldnames, restval="")
                 writer.writeheader()
                 writer.writerows(self.rows)
 
     def log(self, row: dict) -> None:
-        if self.fieldnames is None:
-            self.fieldnames = list(row)
-            self.rows.append(row)
+        self.rows.append(row)
+        new_columns = [key for key in row if key not in (self.fieldnames or [])]
+        if new_columns:  # the first row, or a run resumed from an older version's log
+            self.fieldnames = (self.fieldnames or []) + new_columns
             self._rewrite()
         else:
             with self.path.open("a", newline="") as handle:
-                csv.DictWriter(handle, self.fieldnames, extrasaction="ignore").writerow(row)
+                csv.DictWriter(handle, self.fieldnames, restval="").writerow(row)
         for key, value in row.items():
             if isinstance(value, (int, float)) and key not in ("iteration", "env_steps"):
                 self.writer.add_scalar(key, value, row["env_steps"])
@@ -161,11 +165,13 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
                    "collect_env_steps_per_s": config.batch_size / (collected - start),
                    "update_samples_per_s": losses["samples_trained"] / (updated - collected),
                    "train_env_steps_per_s": config.batch_size / (updated - start)}
+            last = env_steps >= config.total_steps or iteration == max_iterations
+            if config.eval_every and (iteration % config.eval_every == 0 or last):
+                row.update(_evaluate_hard(policy, config, update_threads))
             logger.log(row)
             bar.update(config.batch_size)
             bar.set_postfix(p=f"{p_used:.2f}", success=row["episode_success"],
                             hard=row["hard_success_rate"])
-            last = env_steps >= config.total_steps or iteration == max_iterations
             if iteration % config.checkpoint_every == 0 or last:
                 _save_checkpoint(run_dir, config, policy, algorithm, curriculum, envs,
                                  iteration, env_steps, wall_clock)
@@ -179,6 +185,20 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
         envs.close()
     return {"iteration": iteration, "env_steps": env_steps, "wall_clock_s": wall_clock,
             "run_dir": str(run_dir)}
+
+
+def _evaluate_hard(policy: BlueprintPolicy, config: TrainConfig, threads: int) -> dict:
+    """Deterministic success and return on the fixed hard cases, in their own environments
+    and under a forked torch RNG: the training run goes on exactly as without it."""
+    start = time.perf_counter()
+    with torch.random.fork_rng():
+        torch.set_num_threads(threads)
+        figures = evaluate(policy, config.scene_config(), config.task_config(), cases="hard",
+                           episodes=config.eval_episodes)
+    return {"eval_hard_success": figures["success_rate"],
+            "eval_mean_return": figures["mean_return"],
+            "eval_mean_blocks_used": figures["mean_blocks_used"],
+            "eval_s": round(time.perf_counter() - start, 2)}
 
 
 def _save_checkpoint(run_dir, config, policy, algorithm, curriculum, envs, iteration,

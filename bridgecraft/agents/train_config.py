@@ -48,6 +48,10 @@ class TrainConfig:
     # Machinery.
     workers: int | None = None  # rollout processes; None: one per core
     checkpoint_every: int = 5  # iterations
+    # Deterministic evaluation on the fixed hard cases of `bridgecraft evaluate` (seed 0)
+    # every `eval_every` iterations and at the end, for the learning curves; 0: never.
+    eval_every: int = 5
+    eval_episodes: int = 100
     scene: dict = field(default_factory=dict)  # SceneConfig overrides
     task: dict = field(default_factory=dict)  # TaskConfig overrides
 
@@ -62,6 +66,9 @@ class TrainConfig:
         for name in positive:
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.eval_every < 0 or self.eval_episodes < 1:
+            raise ValueError(f"eval_every must be >= 0 and eval_episodes >= 1, got "
+                             f"{self.eval_every}, {self.eval_episodes}")
         if self.batch_size % self.n_minibatches:
             raise ValueError(f"num_envs * n_steps ({self.batch_size}) must be divisible by "
                              f"n_minibatches ({self.n_minibatches})")

@@ -19,12 +19,15 @@ from bridgecraft.robot.scene import FINGER_CLOSED, FINGER_OPEN, build_robot_scen
 HOME_GRASP_POSITION = np.array([0.55, 0.0, 0.45])  # out of the perception camera's way
 LINE_STEP = 0.005  # m between IK waypoints of a straight-line move
 LINE_SPEED = 0.08  # m/s along straight lines
+MIN_LINE_SECONDS = 0.5  # even for a few millimetres: a faster servo step overshoots by
+# millimetres, enough to shove a neighbouring deck when sliding one shut
 GRIP_SECONDS = 0.6
 SETTLE_SECONDS = 0.3  # after a move, for the tracking error to decay
 VIDEO_EVERY = 0.1  # s of simulated time between video frames
 TOP_DOWN = np.array([0.0, 0.0, -1.0])
 ESCAPE_RISE, ESCAPE_STEPS = 0.05, 4  # m per step up, out of a near-contact start
 OFFSET_CORRECTIONS, OFFSET_TOLERANCE, OFFSET_MOVE_SECONDS = 3, 0.0005, 0.2
+OFFSET_ANGLE_TOLERANCE = np.radians(0.2)
 
 
 def grasp_rotation(approach: np.ndarray, closing: np.ndarray) -> np.ndarray:
@@ -173,21 +176,26 @@ class Arm:
             waypoints.append(result.qpos)
             seed = result.qpos
         self.follow(time_parametrise(waypoints, self.model.opt.timestep,
-                                     duration=1.5 * distance / LINE_SPEED))
+                                     duration=max(MIN_LINE_SECONDS,
+                                                  1.5 * distance / LINE_SPEED)))
         self._remove_offset(position, rotation)
 
     def _remove_offset(self, position: np.ndarray, rotation: np.ndarray) -> None:
-        """Joint friction leaves the servoed arm millimetres short of its target; read the
-        encoders and move the command by the remaining error until it is gone."""
-        aim = position.copy()
+        """Joint friction leaves the servoed arm millimetres (and, at the wrist, a degree or
+        so) short of its target; read the encoders and move the command by the remaining
+        error, in position and in orientation, until it is gone."""
+        aim, aim_rotation = position.copy(), rotation.copy()
         for _ in range(OFFSET_CORRECTIONS):
-            actual, _ = self.grasp_pose()
+            actual, actual_rotation = self.grasp_pose()
             error = position - actual
-            if np.linalg.norm(error) < OFFSET_TOLERANCE:
+            rotation_error = rotation @ actual_rotation.T  # world frame: actual -> wanted
+            angle = np.arccos(np.clip((np.trace(rotation_error) - 1) / 2, -1.0, 1.0))
+            if np.linalg.norm(error) < OFFSET_TOLERANCE and angle < OFFSET_ANGLE_TOLERANCE:
                 return
             aim = aim + error
+            aim_rotation = rotation_error @ aim_rotation
             command = self.data.ctrl[self.ids.arm_actuators].copy()
-            result = self.ik.solve(aim, rotation, command, restarts=0)
+            result = self.ik.solve(aim, aim_rotation, command, restarts=0)
             if result.qpos is None:
                 return
             self.follow(time_parametrise([command, result.qpos], self.model.opt.timestep,

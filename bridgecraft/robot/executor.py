@@ -22,10 +22,18 @@ from dataclasses import asdict, dataclass, field
 import mujoco
 import numpy as np
 
-from bridgecraft.blueprint import Instruction
+from bridgecraft.blueprint import Instruction, check_blocks
 from bridgecraft.config import SceneConfig
 from bridgecraft.robot.arm import TOP_DOWN, Arm, MotionError, grasp_rotation
-from bridgecraft.robot.perception import BlockEstimate, DepthCamera, deck_intervals, detect_blocks
+from bridgecraft.robot.ik import GRASP_YAW
+from bridgecraft.robot.perception import (
+    BlockEstimate,
+    DepthCamera,
+    deck_intervals,
+    deck_yaw,
+    detect_blocks,
+    top_face_center,
+)
 from bridgecraft.robot.planner import HeldBlock
 from bridgecraft.robot.scene import rays_ignore_robot, staging_region
 from bridgecraft.sim import BridgeSim
@@ -42,15 +50,26 @@ RELEASE_PRESS = 0.002  # m below the resting pose the hand aims when letting go:
 SETTLE_AFTER_PLACE = 0.6  # s
 # Closing the joints: a deck whose end the blueprint puts within ABUT_RANGE of a deck that
 # the bridge camera sees is aimed to touch it, ABUT_CLEARANCE away, whatever the blueprint's
-# coordinates say: the placement error (millimetres) would otherwise open cracks.
+# coordinates say: the placement error (millimetres) would otherwise open cracks. A crack
+# that remains is slid shut, measuring again after each slide.
 ABUT_RANGE = 0.012
 ABUT_CLEARANCE = 0.0005
+CLOSE_ATTEMPTS = 3
 BRIDGE_CAMERA_SIZE = (960, 1280)  # ~0.9 mm per pixel on the deck
 CRACK_GAP_TOLERANCE = 0.0012  # m: wider gaps between seen points are cracks
 CRACK_LIMIT = 0.0012  # m: a deck is slid shut against its neighbour above this
-NUDGE_LIFT = 0.004  # m: how far a deck is lifted to slide it
+NUDGE_LIFT = 0.004  # m: how far a deck or pillar is lifted to slide it
+# A pillar too near a cliff for the sideways hand (its fingers would be in the cliff) is
+# stood up further in, STAND_IN_STEP at a time up to STAND_IN_RANGE away, where the fingers
+# clear the other pillars by STAND_IN_CLEARANCE, then regrasped top-down at its upper end
+# (fingers closing along x, parallel to the cliff faces) and slid into place.
+STAND_IN_STEP = 0.01
+STAND_IN_RANGE = 0.10
+STAND_IN_CLEARANCE = 0.05
+SLIDE_ATTEMPTS, SLIDE_TOLERANCE = 3, 0.002  # slides of a pillar, each measured afterwards
+TOP_BAND = 0.004  # m around a top face's height that counts as that face
+YAW_END_MARGIN = 0.01  # m of a deck's ends left out when its yaw is measured
 HOME_TOLERANCE = 0.01  # rad
-DECK_TOP_BAND = 0.004  # m around the deck-top height that counts as a deck's top face
 DECK_STRIP_HALF_WIDTH = 0.003  # m either side of the plane x = 0 where deck tops are measured
 DECK_GAP_TOLERANCE = 0.003  # m: nearer points belong to one surface (over 3 pixels)
 
@@ -127,15 +146,28 @@ def placement_grasps(target_rotation: np.ndarray, grasp_in_block: np.ndarray,
     return [grasp for _, grasp in candidates]
 
 
+def rotation_z(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def squared_in_hand(in_hand_rotation: np.ndarray) -> np.ndarray:
+    """The held block's rotation in the grasp frame once the fingers have closed: its turn
+    about the approach axis is the hand's own GRASP_YAW, not the turn seen before closing."""
+    long_axis = in_hand_rotation[:, 0]
+    if long_axis[1] < 0:  # the box is symmetric: measure the turn of the axis's y > 0 half
+        long_axis = -long_axis
+    seen_yaw = np.arctan2(-long_axis[0], long_axis[1])
+    return rotation_z(GRASP_YAW - seen_yaw) @ in_hand_rotation
+
+
 def effective_targets(instructions: list[Instruction], scene: SceneConfig, gap: float,
                       center: float) -> list[tuple[Instruction, float, bool]]:
     """(instruction, z the block really went to, was it a reset action) in the design sim."""
+    check_blocks(instructions, scene.num_blocks)
     sim = BridgeSim(scene, gap=gap, center=center)
     effective = []
     for instruction in instructions:
-        if not 0 <= instruction.block < scene.num_blocks:
-            raise ValueError(f"blueprint instruction {instruction} names block "
-                             f"{instruction.block}; valid blocks are 0..{scene.num_blocks - 1}")
         result = sim.place(instruction.block, instruction.y, instruction.z, instruction.angle)
         effective.append((instruction, instruction.z + result.lifted, result.reset_action))
     return effective
@@ -151,20 +183,26 @@ class Builder:
                                          size=BRIDGE_CAMERA_SIZE)
         self.region = staging_region(scene)
         self.physical: dict[int, int] = {}  # blueprint block id -> physical block index
+        self.pillars: list[float] = []  # y of the pillars stood up so far
         self.square_section = np.isclose(scene.block_depth, scene.block_thickness)
 
     # ------------------------------------------------------------------ perception
     def staged_blocks(self) -> list[BlockEstimate]:
         return detect_blocks(self.camera, self.arm.data, *self.region)
 
+    @property
+    def _deck_top(self) -> float:
+        return self.scene.cliff_height + self.scene.block_thickness
+
     def _deck_intervals(self, gap_tolerance: float) -> list[tuple[float, float]]:
-        scene = self.scene
-        deck_top = scene.cliff_height + scene.block_thickness
-        # Only the top faces (end faces seen obliquely would fill the cracks in), and only
-        # near the plane of the success rays (a deck turned a little about z has ends that
-        # reach further at its edges than where the rays are).
-        return deck_intervals(self.bridge_camera, self.arm.data, deck_top - DECK_TOP_BAND,
-                              deck_top + DECK_TOP_BAND, DECK_STRIP_HALF_WIDTH,
+        return self._top_intervals(self._deck_top, gap_tolerance)
+
+    def _top_intervals(self, height: float, gap_tolerance: float) -> list[tuple[float, float]]:
+        # Only top faces at `height` (end faces seen obliquely would fill the cracks in), and
+        # only near the plane of the success rays (a deck turned a little about z has ends
+        # that reach further at its edges than where the rays are).
+        return deck_intervals(self.bridge_camera, self.arm.data, height - TOP_BAND,
+                              height + TOP_BAND, DECK_STRIP_HALF_WIDTH,
                               gap_tolerance=gap_tolerance)
 
     def abutted_target(self, target: np.ndarray, angle: float) -> np.ndarray:
@@ -187,39 +225,73 @@ class Builder:
         return shifted
 
     def close_crack(self, target: np.ndarray, angle: float) -> float:
-        """After a flat deck is placed: if the bridge camera sees a crack wider than
+        """After a flat deck is placed: while the bridge camera sees a crack wider than
         CRACK_LIMIT between it and a deck it should touch, grasp it again where it lies and
-        slide it shut. Returns the width of the crack closed (0 if none)."""
+        slide it shut. Returns the total distance slid (0 if there was no crack)."""
         if not np.isclose(np.sin(np.radians(angle)), 0.0):
             return 0.0
+        slid = 0.0
+        for _ in range(CLOSE_ATTEMPTS):
+            crack = self._crack_next_to(target[1])
+            if crack is None:
+                break
+            shift, deck_center, yaw = crack
+            # Grasped as it lies (turned `yaw` about z), it is squared up while lifted: a
+            # deck turned by a degree touches its neighbour at a corner, leaving a crack.
+            self._slide(np.array([0.0, deck_center, target[2]]), np.array([0.0, shift]),
+                        NUDGE_LIFT, yaw=yaw)
+            slid += abs(shift)
+        return slid
+
+    def _crack_next_to(self, y: float) -> tuple[float, float, float] | None:
+        """(shift that closes it, the deck's seen centre, its seen yaw) for a crack wider
+        than CRACK_LIMIT between the deck around `y` and a neighbour within ABUT_RANGE, else
+        None."""
         half = self.scene.block_length / 2
         self._go_home()  # out of the bridge camera's view
         intervals = self._deck_intervals(CRACK_GAP_TOLERANCE)
-        own = [iv for iv in intervals if iv[0] - half / 2 <= target[1] <= iv[1] + half / 2]
+        own = [iv for iv in intervals if iv[0] - half / 2 <= y <= iv[1] + half / 2]
         if not own:
-            return 0.0
+            return None
         start, end = own[0]
         left = [start - e for _, e in intervals if 0 < start - e < ABUT_RANGE]
         right = [s - end for s, _ in intervals if 0 < s - end < ABUT_RANGE]
         if left and left[0] > CRACK_LIMIT:
-            crack, shift, center = left[0], -(left[0] - ABUT_CLEARANCE), start + half
+            shift, center = -(left[0] - ABUT_CLEARANCE), start + half
         elif right and right[0] > CRACK_LIMIT:
-            crack, shift, center = right[0], right[0] - ABUT_CLEARANCE, end - half
+            shift, center = right[0] - ABUT_CLEARANCE, end - half
         else:
-            return 0.0
+            return None
+        # The deck's own top face only: its ends (where neighbours touch) left out.
+        inner = (center - half + YAW_END_MARGIN, center + half - YAW_END_MARGIN)
+        yaw = deck_yaw(self.bridge_camera, self.arm.data, self._deck_top, TOP_BAND, inner,
+                       half_depth=self.scene.block_depth)
+        return shift, center, 0.0 if yaw is None else yaw
+
+    def _slide(self, position: np.ndarray, shift: np.ndarray, lift: float,
+               yaw: float = 0.0) -> None:
+        """Grasp top-down at `position` the block lying turned `yaw` about z (the fingers
+        closing along x when it lies square, parallel to the cliff faces), lift it by `lift`,
+        square it while moving it by `shift` (x, y), set it down and let go."""
         arm = self.arm
-        position = np.array([0.0, center, target[2]])
-        rotation = grasp_rotation(TOP_DOWN, np.array([1.0, 0.0, 0.0]))
-        arm.move_to(arm.solve(position + [0, 0, APPROACH_DISTANCE], rotation))
-        arm.move_line(position, rotation)
+        # The closed fingers hold a block turned by GRASP_YAW about the approach axis, which
+        # points down: a hand turned psi about world z holds it at psi - GRASP_YAW.
+        grasp = grasp_rotation(TOP_DOWN, self._closing(yaw + GRASP_YAW))
+        rotation = grasp_rotation(TOP_DOWN, self._closing(GRASP_YAW))
+        moved = position + [shift[0], shift[1], 0.0]
+        arm.move_to(arm.solve(position + [0, 0, APPROACH_DISTANCE], grasp))
+        arm.move_line(position, grasp)
         arm.grip(True)
-        arm.move_line(position + [0, 0, NUDGE_LIFT], rotation)
-        arm.move_line(position + [0, shift, NUDGE_LIFT], rotation)
-        arm.move_line(position + [0, shift, -RELEASE_PRESS], rotation)
+        arm.move_line(position + [0, 0, lift], grasp)
+        arm.move_line(moved + [0, 0, lift], rotation)
+        arm.move_line(moved - [0, 0, RELEASE_PRESS], rotation)
         arm.grip(False)
-        arm.move_line(position + [0, shift, APPROACH_DISTANCE], rotation)
+        arm.move_line(moved + [0, 0, APPROACH_DISTANCE], rotation)
         arm.wait(SETTLE_AFTER_PLACE)
-        return crack
+
+    @staticmethod
+    def _closing(yaw: float) -> np.ndarray:
+        return np.array([np.cos(yaw), np.sin(yaw), 0.0])
 
     def _go_home(self) -> None:
         if np.abs(self.arm.q - self.arm.home).max() > HOME_TOLERANCE:
@@ -254,7 +326,8 @@ class Builder:
                                        [0, 0, 1.0]], axis=1)
             in_hand = hand_rotation.T @ (estimate.center - hand_position)
             in_hand[0] = 0.0
-            arm.held = HeldBlock(physical, in_hand, hand_rotation.T @ block_rotation)
+            arm.held = HeldBlock(physical, in_hand,
+                                 squared_in_hand(hand_rotation.T @ block_rotation))
             return
         raise MotionError(f"cannot grasp the block at {np.round(estimate.center, 3).tolist()}: "
                           f"{last_error}")
@@ -290,6 +363,53 @@ class Builder:
             return
         raise MotionError(f"cannot place at {np.round(target_position, 3).tolist()}: "
                           f"{last_error}")
+
+    def place_block(self, target: np.ndarray, target_rotation: np.ndarray,
+                    angle: float) -> None:
+        """Place the held block; a pillar the hand cannot reach sideways where it belongs
+        is stood up further from the cliff and slid there (`STAND_IN_*`)."""
+        try:
+            self.place(target, target_rotation)
+            return
+        except MotionError as error:
+            if not np.isclose(np.cos(np.radians(angle)), 0.0):
+                raise
+            direct_error = error
+        for stand_in in self._stand_ins(target):
+            with contextlib.suppress(MotionError):
+                self.place(stand_in, target_rotation)
+                break
+        else:
+            raise MotionError(f"{direct_error}; nor stood up within {STAND_IN_RANGE} m of "
+                              f"it to slide it there")
+        top = target[2] + self.scene.block_length / 2
+        seen_near = stand_in[:2]
+        for _ in range(SLIDE_ATTEMPTS):
+            self._go_home()  # out of the bridge camera's view
+            # Its top face's centre, in x too: fingers closing off-centre would tip it over.
+            seen = top_face_center(self.bridge_camera, self.arm.data, top, TOP_BAND,
+                                   seen_near, radius=self.scene.block_thickness)
+            if seen is None:
+                raise MotionError(f"the pillar stood up at y = {stand_in[1]:.3f} is not "
+                                  f"seen standing there")
+            shift = target[:2] - seen
+            if np.linalg.norm(shift) < SLIDE_TOLERANCE:
+                return
+            grip = np.array([seen[0], seen[1], top - self.scene.block_thickness / 2])
+            self._slide(grip, shift, NUDGE_LIFT)
+            seen_near = target[:2]
+
+    def _stand_ins(self, target: np.ndarray) -> list[np.ndarray]:
+        """Positions nearer the middle of the gap than `target`, nearest first, where the
+        sideways fingers clear the pillars the blueprint has already stood up."""
+        toward = 1.0 if self.center >= target[1] else -1.0
+        steps = np.arange(1, round(STAND_IN_RANGE / STAND_IN_STEP) + 1) * STAND_IN_STEP
+        keep_off = self.scene.block_thickness + STAND_IN_CLEARANCE
+        positions = []
+        for y in target[1] + toward * steps:
+            if all(abs(y - other) >= keep_off for other in self.pillars):
+                positions.append(np.array([target[0], y, target[2]]))
+        return positions
 
     # ------------------------------------------------------------------ a blueprint
     def build(self, instructions: list[Instruction]) -> BuildReport:
@@ -331,7 +451,9 @@ class Builder:
             estimate = min(staged, key=lambda e: np.linalg.norm(e.center - here))
             physical = self._identify(estimate)
             self.pick(estimate, physical)
-            self.place(target, target_rotation)
+            self.place_block(target, target_rotation, instruction.angle)
+            if np.isclose(np.cos(np.radians(instruction.angle)), 0.0):
+                self.pillars.append(float(target[1]))
             try:
                 placement.crack_closed_m = self.close_crack(target, instruction.angle)
             except MotionError as error:

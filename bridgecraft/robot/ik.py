@@ -17,6 +17,10 @@ import numpy as np
 from bridgecraft.robot.scene import RobotIds
 
 GRASP_OFFSET = np.array([0.003, -0.010, -0.0155])  # held block centre, pinch-site frame
+# Closing the three fingers squares a block against them, turned by this much about the
+# approach axis (grasp frame z) whatever its turn before: measured over four picks of
+# staged blocks as -1.68, -1.90, -2.35 and -1.18 degrees (`docs/ROBOT.md`).
+GRASP_YAW = np.radians(-1.8)
 DAMPING = 0.05
 MAX_STEP = 0.2  # rad per iteration
 POSITION_TOLERANCE = 5e-4  # m

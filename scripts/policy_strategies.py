@@ -1,0 +1,97 @@
+"""Pictures of the learned strategies: the policy designing bridges of 1, 3, 5 and 7 blocks.
+
+    .venv/bin/python scripts/policy_strategies.py [--checkpoint models/ppg_shared.pt]
+        [--out docs/images] [--gif-blocks 3 5]
+
+Sweeps gap widths (centred cliffs) from narrow to wide with the deterministic policy and,
+for each bridge size, keeps the first width where the policy's bridge stands with exactly
+that many blocks. Writes `policy_<k>blocks.png`, one panel per instruction that changed
+the scene (an instruction that moves nothing, such as a reset of a block already in
+staging, has no panel), and GIFs of those steps for the sizes in --gif-blocks. Sizes the
+policy never builds standing are reported, not drawn.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
+from bridgecraft.config import SceneConfig, TaskConfig
+from bridgecraft.design.episode import run_design
+from bridgecraft.env.tasks import gap_range
+from bridgecraft.sim.render import save_video
+
+BRIDGE_SIZES = (1, 3, 5, 7)
+SWEEP_STEP = 0.005  # m between the widths tried
+CHANGE_THRESHOLD = 1.0  # mean absolute pixel difference that counts as a change
+COLUMNS = 5
+
+
+def changing_steps(frames: list[np.ndarray]) -> list[int]:
+    """Indices i >= 1 of the frames that differ from frame i - 1 (frame 0: the empty scene)."""
+    return [i for i in range(1, len(frames))
+            if np.abs(frames[i].astype(float) - frames[i - 1]).mean() > CHANGE_THRESHOLD]
+
+
+def montage(outcome, steps: list[int], path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = -(-len(steps) // COLUMNS)
+    figure, axes = plt.subplots(rows, COLUMNS, figsize=(3.2 * COLUMNS, 2.6 * rows),
+                                squeeze=False)
+    for axis in axes.ravel():
+        axis.axis("off")
+    for axis, step in zip(axes.ravel(), steps):
+        instruction = outcome.instructions[step - 1]
+        axis.imshow(outcome.frames[step])
+        axis.set_title(f"step {step}: block {instruction.block} to y={instruction.y:+.3f}, "
+                       f"z={instruction.z:.3f}, {instruction.angle:+.0f}°", fontsize=7)
+    figure.suptitle(f"policy, gap {outcome.width:.3f} m: {outcome.blocks_used} blocks, "
+                    f"{len(steps)} of {len(outcome.instructions)} instructions changed the "
+                    f"scene", fontsize=10)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--checkpoint", type=Path, default=SHIPPED_MODEL)
+    parser.add_argument("--out", type=Path, default=Path("docs/images"))
+    parser.add_argument("--gif-blocks", type=int, nargs="*", default=[3, 5])
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    designer = PolicyDesigner(args.checkpoint)
+    low, high = gap_range(SceneConfig(), TaskConfig())
+    found, tried = {}, 0
+    for width in np.arange(low, high + 1e-9, SWEEP_STEP):
+        outcome = run_design(float(width), designer)
+        tried += 1
+        size = outcome.blocks_used
+        if outcome.success and size in BRIDGE_SIZES and size not in found:
+            found[size] = run_design(float(width), designer, record=True)
+    summary = {"widths_tried": tried, "checkpoint": str(args.checkpoint), "sizes": {}}
+    for size in BRIDGE_SIZES:
+        if size not in found:
+            summary["sizes"][size] = None
+            continue
+        outcome = found[size]
+        steps = changing_steps(outcome.frames)
+        path = args.out / f"policy_{size}blocks.png"
+        montage(outcome, steps, path)
+        if size in args.gif_blocks:
+            save_video(path.with_suffix(".gif"), [outcome.frames[0]]
+                       + [outcome.frames[i] for i in steps], fps=1)
+        summary["sizes"][size] = {"width": outcome.width, "steps_shown": len(steps),
+                                  "image": str(path)}
+    print(json.dumps(summary, indent=2))
+
+
+if __name__ == "__main__":
+    main()
