@@ -27,14 +27,19 @@ from bridgecraft.sim.render import save_video
 
 BRIDGE_SIZES = (1, 3, 5, 7)
 SWEEP_STEP = 0.005  # m between the widths tried
-CHANGE_THRESHOLD = 1.0  # mean absolute pixel difference that counts as a change
+# A frame changed when more than CHANGED_SHARE of its pixels differ by more than
+# PIXEL_CHANGE (of 255) in some channel from the frame before.
+PIXEL_CHANGE, CHANGED_SHARE = 10, 0.0005
 COLUMNS = 5
 
 
 def changing_steps(frames: list[np.ndarray]) -> list[int]:
     """Indices i >= 1 of the frames that differ from frame i - 1 (frame 0: the empty scene)."""
-    return [i for i in range(1, len(frames))
-            if np.abs(frames[i].astype(float) - frames[i - 1]).mean() > CHANGE_THRESHOLD]
+    def changed(a, b):
+        moved = np.any(np.abs(a.astype(int) - b.astype(int)) > PIXEL_CHANGE, axis=-1)
+        return moved.mean() > CHANGED_SHARE
+
+    return [i for i in range(1, len(frames)) if changed(frames[i], frames[i - 1])]
 
 
 def montage(outcome, steps: list[int], path: Path) -> None:
@@ -65,12 +70,13 @@ def main() -> None:
     parser.add_argument("--checkpoint", type=Path, default=SHIPPED_MODEL)
     parser.add_argument("--out", type=Path, default=Path("docs/images"))
     parser.add_argument("--gif-blocks", type=int, nargs="*", default=[3, 5])
+    parser.add_argument("--step", type=float, default=SWEEP_STEP, help="m between widths")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     designer = PolicyDesigner(args.checkpoint)
     low, high = gap_range(SceneConfig(), TaskConfig())
     found, tried = {}, 0
-    for width in np.arange(low, high + 1e-9, SWEEP_STEP):
+    for width in np.arange(low, high + 1e-9, args.step):
         outcome = run_design(float(width), designer)
         tried += 1
         size = outcome.blocks_used

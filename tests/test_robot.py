@@ -10,7 +10,7 @@ from bridgecraft.config import SceneConfig
 from bridgecraft.design import design
 from bridgecraft.robot.executor import BRIDGE_CAMERA_SIZE, Builder, effective_targets
 from bridgecraft.robot.ik import ArmIK
-from bridgecraft.robot.perception import DepthCamera, deck_yaw, detect_blocks, top_face_center
+from bridgecraft.robot.perception import DepthCamera, detect_blocks, top_face_center
 from bridgecraft.robot.planner import CollisionChecker, plan
 from bridgecraft.robot.scene import build_robot_scene, staging_region
 
@@ -50,30 +50,17 @@ def test_perception_error_on_random_staging(robot):
     assert max(position_errors) < 0.005 and max(angle_errors) < 3.0
 
 
-def test_bridge_camera_sees_a_deck_turn_and_a_pillar_top(robot):
-    """What the slides rely on: a deck's yaw and a pillar's top-face centre, in the valley."""
+def test_bridge_camera_finds_a_pillar_top(robot):
+    """What the pillar slide relies on: the centre of a pillar's top face in the valley."""
     model, ids = robot
     data = mujoco.MjData(model)
     data.qpos[ids.arm_qpos] = HOME
     camera = DepthCamera(model, camera="bridge", size=BRIDGE_CAMERA_SIZE)
-    deck_top = SCENE.cliff_height + SCENE.block_thickness
-    deck, pillar = ids.block_qpos[0], ids.block_qpos[1]
-    for yaw, pillar_xy in ((0.03, (0.004, 0.03)), (-0.02, (-0.006, -0.04))):
-        # The deck lies across the cliffs (long side along y), turned `yaw` about z.
-        rotation = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
-        c, s = np.cos(yaw), np.sin(yaw)
-        turned = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ rotation
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, turned.ravel())
-        data.qpos[deck:deck + 7] = [0, 0, deck_top - SCENE.block_thickness / 2, *quat]
-        # The pillar stands in the valley beneath (its top at the cliffs' height).
-        upright = np.empty(4)
-        mujoco.mju_mat2Quat(upright, np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]).ravel())
+    pillar = ids.block_qpos[1]
+    upright = np.empty(4)
+    mujoco.mju_mat2Quat(upright, np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]).ravel())
+    for pillar_xy in ((0.004, 0.03), (-0.006, -0.04)):
         data.qpos[pillar:pillar + 7] = [*pillar_xy, SCENE.block_length / 2, *upright]
-        mujoco.mj_forward(model, data)
-        seen_yaw = deck_yaw(camera, data, deck_top, 0.004, (-0.05, 0.05), SCENE.block_depth)
-        assert abs(np.degrees(seen_yaw - yaw)) < 0.3
-        data.qpos[deck:deck + 3] = [0, 0.5, 0.5]  # out of the way of the pillar's top
         mujoco.mj_forward(model, data)
         seen = top_face_center(camera, data, SCENE.cliff_height, 0.004, np.array(pillar_xy),
                                radius=SCENE.block_thickness)

@@ -30,7 +30,6 @@ from bridgecraft.robot.perception import (
     BlockEstimate,
     DepthCamera,
     deck_intervals,
-    deck_yaw,
     detect_blocks,
     top_face_center,
 )
@@ -51,14 +50,15 @@ SETTLE_AFTER_PLACE = 0.6  # s
 # Closing the joints: a deck whose end the blueprint puts within ABUT_RANGE of a deck that
 # the bridge camera sees is aimed to touch it, ABUT_CLEARANCE away, whatever the blueprint's
 # coordinates say: the placement error (millimetres) would otherwise open cracks. A crack
-# that remains is slid shut, measuring again after each slide.
+# wider than CRACK_LIMIT that remains is slid shut (`close_crack`).
 ABUT_RANGE = 0.012
 ABUT_CLEARANCE = 0.0005
-CLOSE_ATTEMPTS = 3
 BRIDGE_CAMERA_SIZE = (960, 1280)  # ~0.9 mm per pixel on the deck
 CRACK_GAP_TOLERANCE = 0.0012  # m: wider gaps between seen points are cracks
 CRACK_LIMIT = 0.0012  # m: a deck is slid shut against its neighbour above this
-NUDGE_LIFT = 0.004  # m: how far a deck or pillar is lifted to slide it
+# How far a block is lifted to slide it. Sliding a deck on its supports instead measured
+# worse over the benchmark's widths (its friction drags the pillar top along).
+SLIDE_LIFT = 0.004
 # A pillar too near a cliff for the sideways hand (its fingers would be in the cliff) is
 # stood up further in, STAND_IN_STEP at a time up to STAND_IN_RANGE away, where the fingers
 # clear the other pillars by STAND_IN_CLEARANCE, then regrasped top-down at its upper end
@@ -68,7 +68,6 @@ STAND_IN_RANGE = 0.10
 STAND_IN_CLEARANCE = 0.05
 SLIDE_ATTEMPTS, SLIDE_TOLERANCE = 3, 0.002  # slides of a pillar, each measured afterwards
 TOP_BAND = 0.004  # m around a top face's height that counts as that face
-YAW_END_MARGIN = 0.01  # m of a deck's ends left out when its yaw is measured
 HOME_TOLERANCE = 0.01  # rad
 DECK_STRIP_HALF_WIDTH = 0.003  # m either side of the plane x = 0 where deck tops are measured
 DECK_GAP_TOLERANCE = 0.003  # m: nearer points belong to one surface (over 3 pixels)
@@ -225,28 +224,24 @@ class Builder:
         return shifted
 
     def close_crack(self, target: np.ndarray, angle: float) -> float:
-        """After a flat deck is placed: while the bridge camera sees a crack wider than
+        """After a flat deck is placed: if the bridge camera sees a crack wider than
         CRACK_LIMIT between it and a deck it should touch, grasp it again where it lies and
-        slide it shut. Returns the total distance slid (0 if there was no crack)."""
+        slide it shut, once. Returns the distance slid (0 if there was no crack). A second
+        slide does more harm than good: lifting a deck unloads the pillar it shares with its
+        neighbour, which tips and drags the neighbour by a millimetre or so (measured)."""
         if not np.isclose(np.sin(np.radians(angle)), 0.0):
             return 0.0
-        slid = 0.0
-        for _ in range(CLOSE_ATTEMPTS):
-            crack = self._crack_next_to(target[1])
-            if crack is None:
-                break
-            shift, deck_center, yaw = crack
-            # Grasped as it lies (turned `yaw` about z), it is squared up while lifted: a
-            # deck turned by a degree touches its neighbour at a corner, leaving a crack.
-            self._slide(np.array([0.0, deck_center, target[2]]), np.array([0.0, shift]),
-                        NUDGE_LIFT, yaw=yaw)
-            slid += abs(shift)
-        return slid
+        crack = self._crack_next_to(target[1])
+        if crack is None:
+            return 0.0
+        shift, deck_center = crack
+        self._slide(np.array([0.0, deck_center, target[2]]), np.array([0.0, shift]),
+                    SLIDE_LIFT)
+        return abs(shift)
 
-    def _crack_next_to(self, y: float) -> tuple[float, float, float] | None:
-        """(shift that closes it, the deck's seen centre, its seen yaw) for a crack wider
-        than CRACK_LIMIT between the deck around `y` and a neighbour within ABUT_RANGE, else
-        None."""
+    def _crack_next_to(self, y: float) -> tuple[float, float] | None:
+        """(shift that closes it, the deck's seen centre) for a crack wider than CRACK_LIMIT
+        between the deck around `y` and a neighbour within ABUT_RANGE, else None."""
         half = self.scene.block_length / 2
         self._go_home()  # out of the bridge camera's view
         intervals = self._deck_intervals(CRACK_GAP_TOLERANCE)
@@ -257,41 +252,30 @@ class Builder:
         left = [start - e for _, e in intervals if 0 < start - e < ABUT_RANGE]
         right = [s - end for s, _ in intervals if 0 < s - end < ABUT_RANGE]
         if left and left[0] > CRACK_LIMIT:
-            shift, center = -(left[0] - ABUT_CLEARANCE), start + half
-        elif right and right[0] > CRACK_LIMIT:
-            shift, center = right[0] - ABUT_CLEARANCE, end - half
-        else:
-            return None
-        # The deck's own top face only: its ends (where neighbours touch) left out.
-        inner = (center - half + YAW_END_MARGIN, center + half - YAW_END_MARGIN)
-        yaw = deck_yaw(self.bridge_camera, self.arm.data, self._deck_top, TOP_BAND, inner,
-                       half_depth=self.scene.block_depth)
-        return shift, center, 0.0 if yaw is None else yaw
+            return -(left[0] - ABUT_CLEARANCE), start + half
+        if right and right[0] > CRACK_LIMIT:
+            return right[0] - ABUT_CLEARANCE, end - half
+        return None
 
-    def _slide(self, position: np.ndarray, shift: np.ndarray, lift: float,
-               yaw: float = 0.0) -> None:
-        """Grasp top-down at `position` the block lying turned `yaw` about z (the fingers
-        closing along x when it lies square, parallel to the cliff faces), lift it by `lift`,
-        square it while moving it by `shift` (x, y), set it down and let go."""
+    def _slide(self, position: np.ndarray, shift: np.ndarray, lift: float) -> None:
+        """Grasp top-down at `position` (fingers closing along x, parallel to the cliff
+        faces, the hand turned so that the closed fingers hold the block square), lift by
+        `lift` (0: slide it on its supports), move by `shift` (x, y), set it down pressing
+        RELEASE_PRESS and let go."""
         arm = self.arm
         # The closed fingers hold a block turned by GRASP_YAW about the approach axis, which
         # points down: a hand turned psi about world z holds it at psi - GRASP_YAW.
-        grasp = grasp_rotation(TOP_DOWN, self._closing(yaw + GRASP_YAW))
-        rotation = grasp_rotation(TOP_DOWN, self._closing(GRASP_YAW))
+        rotation = grasp_rotation(TOP_DOWN, np.array([np.cos(GRASP_YAW), np.sin(GRASP_YAW), 0]))
         moved = position + [shift[0], shift[1], 0.0]
-        arm.move_to(arm.solve(position + [0, 0, APPROACH_DISTANCE], grasp))
-        arm.move_line(position, grasp)
+        arm.move_to(arm.solve(position + [0, 0, APPROACH_DISTANCE], rotation))
+        arm.move_line(position, rotation)
         arm.grip(True)
-        arm.move_line(position + [0, 0, lift], grasp)
+        arm.move_line(position + [0, 0, lift], rotation)
         arm.move_line(moved + [0, 0, lift], rotation)
         arm.move_line(moved - [0, 0, RELEASE_PRESS], rotation)
         arm.grip(False)
         arm.move_line(moved + [0, 0, APPROACH_DISTANCE], rotation)
         arm.wait(SETTLE_AFTER_PLACE)
-
-    @staticmethod
-    def _closing(yaw: float) -> np.ndarray:
-        return np.array([np.cos(yaw), np.sin(yaw), 0.0])
 
     def _go_home(self) -> None:
         if np.abs(self.arm.q - self.arm.home).max() > HOME_TOLERANCE:
@@ -396,7 +380,7 @@ class Builder:
             if np.linalg.norm(shift) < SLIDE_TOLERANCE:
                 return
             grip = np.array([seen[0], seen[1], top - self.scene.block_thickness / 2])
-            self._slide(grip, shift, NUDGE_LIFT)
+            self._slide(grip, shift, SLIDE_LIFT)
             seen_near = target[:2]
 
     def _stand_ins(self, target: np.ndarray) -> list[np.ndarray]:

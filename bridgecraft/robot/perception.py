@@ -22,7 +22,6 @@ from bridgecraft.robot.scene import PERCEPTION_SIZE, visible_options
 MIN_HEIGHT = 0.005  # m above the table: below this a point is table
 MAX_HEIGHT = 0.08  # m: above this it is not a lying block (the arm, say)
 MIN_PIXELS = 150  # smaller regions are noise or slivers
-YAW_ROW = 0.002  # m: rows of y in which a deck's midline is measured
 EDGE_MARGIN = 0.3  # fraction of a region's extent ignored at its rim when fitting the top face
 
 
@@ -152,27 +151,3 @@ def top_face_center(camera: DepthCamera, data: mujoco.MjData, height: float, ban
     low, high = points[keep, :2].min(axis=0), points[keep, :2].max(axis=0)
     return (low + high) / 2
 
-
-def deck_yaw(camera: DepthCamera, data: mujoco.MjData, height: float, band: float,
-             y_range: tuple[float, float], half_depth: float) -> float | None:
-    """Rotation about z (radians) that takes the y axis onto the long axis of the deck whose
-    top face is seen at `height` between y_range, or None. The face's midline (the middle of
-    its extent in x, row by row of y) is fitted with a line: PCA of a face cut off across y
-    would be biased by the slanted cut."""
-    _, depth = camera.capture(data)
-    points = camera.points(data, depth).reshape(-1, 3)
-    keep = ((np.abs(points[:, 2] - height) < band) & (np.abs(points[:, 0]) < half_depth)
-            & (points[:, 1] > y_range[0]) & (points[:, 1] < y_range[1]))
-    if keep.sum() < MIN_PIXELS:
-        return None
-    xs, ys = points[keep, 0], points[keep, 1]
-    rows = np.floor((ys - y_range[0]) / YAW_ROW).astype(int)
-    mids, centres = [], []
-    for row in np.unique(rows):
-        members = rows == row
-        mids.append((xs[members].min() + xs[members].max()) / 2)
-        centres.append(ys[members].mean())
-    if len(mids) < 2:
-        return None
-    slope = np.polyfit(centres, mids, 1)[0]  # x = -tan(yaw) y + c
-    return float(-np.arctan(slope))
