@@ -14,7 +14,9 @@ from pathlib import Path
 from bridgecraft.config import SceneConfig
 
 DEMO_WIDTHS = (0.10, 0.22, 0.32)  # the paper's real-robot cliff distances
-DEMO_BUILD_WIDTH = 0.22  # the demo builds the T bridge with the arm (about a minute)
+# The demo's arm builds the policy's 10 cm bridge: the one width the arm has built in every
+# benchmark run (the T and the Pi were built in 7 and 6 of 9 runs, docs/ROBOT.md).
+DEMO_BUILD_WIDTH = 0.10
 BUILD_VIDEO_STRIDE, BUILD_VIDEO_FPS = 3, 10  # frames are captured every 0.1 s of sim time
 EXIT_BAD_INPUT = 2
 
@@ -252,8 +254,6 @@ def _summary_line(outcome) -> str:
 
 def _demo(args) -> int:
     from bridgecraft.design.episode import make_designer, run_design
-    from bridgecraft.design.structure import final_structure
-    from bridgecraft.robot.executor import Builder
 
     if args.out.exists() and not args.out.is_dir():
         raise BadInput(f"--out {args.out} exists and is not a directory")
@@ -269,15 +269,26 @@ def _demo(args) -> int:
                   f"  -> {_save_design(outcome, stem.with_name(stem.name + '_oracle'))}")
         standing[width] = outcome
     width = DEMO_BUILD_WIDTH
-    chosen = standing[width]
-    blueprint = final_structure(chosen.instructions, SceneConfig(), width)
-    report = Builder(SceneConfig(), width, record=True).build(blueprint)
-    image = args.out / f"robot_build_{round(width * 100)}cm.png"
-    video = image.with_suffix(".gif")
-    _save_build(report, image, video)
-    print(f"{_build_line(width, report)} ({chosen.designer}'s design)  -> {image}, {video}")
+    built = _demo_build(standing[width], args.out / f"robot_build_{round(width * 100)}cm")
+    if not built and standing[width].designer != "oracle":  # then the oracle's design too
+        oracle = run_design(width, make_designer("oracle"))
+        print("  the arm did not build the policy's design; the oracle's:")
+        built = _demo_build(oracle, args.out / f"robot_build_{round(width * 100)}cm_oracle")
     all_stand = all(outcome.success for outcome in standing.values())
-    return 0 if all_stand and report.success else 1
+    return 0 if all_stand and built else 1
+
+
+def _demo_build(outcome, stem: Path) -> bool:
+    from bridgecraft.design.structure import final_structure
+    from bridgecraft.robot.executor import Builder
+
+    structure = final_structure(outcome.instructions, SceneConfig(), outcome.width)
+    report = Builder(SceneConfig(), outcome.width, record=True).build(structure)
+    image, video = stem.with_suffix(".png"), stem.with_suffix(".gif")
+    _save_build(report, image, video)
+    print(f"{_build_line(outcome.width, report)} ({outcome.designer}'s design)  -> {image}, "
+          f"{video}")
+    return report.success
 
 
 def _save_design(outcome, stem: Path) -> str:

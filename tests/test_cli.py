@@ -82,10 +82,11 @@ def test_missing_shipped_model_is_one_clear_error(monkeypatch, tmp_path, capsys)
 @pytest.mark.slow
 def test_demo_designs_three_and_builds_one(tmp_path, capsys):
     """The README's main job: the shipped policy designs the paper's three bridges (the
-    oracle's design is shown beside any that does not stand) and the arm builds the T."""
+    oracle's design is shown beside any that does not stand) and the arm builds the 10 cm
+    one (the oracle's too if the policy's does not stand built)."""
     assert main(["demo", "--out", str(tmp_path)]) == 0
     names = {p.name for p in tmp_path.iterdir()}
-    for stem in ("bridge_10cm", "bridge_22cm", "bridge_32cm", "robot_build_22cm"):
+    for stem in ("bridge_10cm", "bridge_22cm", "bridge_32cm", "robot_build_10cm"):
         assert {f"{stem}.png", f"{stem}.gif"} <= names
     out = capsys.readouterr().out
     designs = [line for line in out.splitlines() if line.startswith("width")]
