@@ -8,7 +8,12 @@ import pytest
 from bridgecraft.blueprint import Instruction, load_blueprint, save_blueprint
 from bridgecraft.config import SceneConfig
 from bridgecraft.design import design
-from bridgecraft.robot.executor import BRIDGE_CAMERA_SIZE, Builder, effective_targets
+from bridgecraft.robot.executor import (
+    BRIDGE_CAMERA_SIZE,
+    STAND_IN_CLEARANCE,
+    Builder,
+    effective_targets,
+)
 from bridgecraft.robot.ik import ArmIK
 from bridgecraft.robot.perception import DepthCamera, detect_blocks, top_face_center
 from bridgecraft.robot.planner import CollisionChecker, plan
@@ -140,3 +145,15 @@ def test_unreachable_target_is_a_reported_failure():
     placement = report.placements[0]
     assert placement.status.startswith("failed: ")
     assert not report.success
+
+
+def test_stand_ins_for_a_pillar_near_a_cliff():
+    builder = Builder(SCENE, 0.35, center=-0.05)
+    target = np.array([0.0, -0.17, 0.06])
+    ys = [p[1] for p in builder._stand_ins(target)]
+    assert ys[0] == pytest.approx(-0.16) and ys == sorted(ys) and ys[-1] == pytest.approx(-0.07)
+    builder.pillars = [-0.08]  # the fingers must clear it by STAND_IN_CLEARANCE
+    assert all(abs(y + 0.08) >= SCENE.block_thickness + STAND_IN_CLEARANCE for y in
+               (p[1] for p in builder._stand_ins(target)))
+    narrow = Builder(SCENE, 0.109, center=0.022)  # a T whose pillar is mid-gap: nowhere nearer
+    assert narrow._stand_ins(np.array([0.0, 0.02, 0.06])) == []

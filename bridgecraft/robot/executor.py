@@ -56,8 +56,8 @@ ABUT_CLEARANCE = 0.0005
 BRIDGE_CAMERA_SIZE = (960, 1280)  # ~0.9 mm per pixel on the deck
 CRACK_GAP_TOLERANCE = 0.0012  # m: wider gaps between seen points are cracks
 CRACK_LIMIT = 0.0012  # m: a deck is slid shut against its neighbour above this
-# How far a block is lifted to slide it. Sliding a deck on its supports instead measured
-# worse over the benchmark's widths (its friction drags the pillar top along).
+# How far a block is lifted to slide it (sliding a deck on its supports instead measured
+# worse over the benchmark's widths, docs/ROBOT.md).
 SLIDE_LIFT = 0.004
 # A pillar too near a cliff for the sideways hand (its fingers would be in the cliff) is
 # stood up further in, STAND_IN_STEP at a time up to STAND_IN_RANGE away, where the fingers
@@ -389,8 +389,11 @@ class Builder:
         toward = 1.0 if self.center >= target[1] else -1.0
         steps = np.arange(1, round(STAND_IN_RANGE / STAND_IN_STEP) + 1) * STAND_IN_STEP
         keep_off = self.scene.block_thickness + STAND_IN_CLEARANCE
+        off_middle = abs(target[1] - self.center)
         positions = []
         for y in target[1] + toward * steps:
+            if abs(y - self.center) >= off_middle:
+                break  # past the middle, it would only near the other cliff
             if all(abs(y - other) >= keep_off for other in self.pillars):
                 positions.append(np.array([target[0], y, target[2]]))
         return positions
