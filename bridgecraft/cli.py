@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from bridgecraft.config import SceneConfig
+from bridgecraft.env.tasks import EVAL_EPISODES
 
 DEMO_WIDTHS = (0.10, 0.22, 0.32)  # the paper's real-robot cliff distances
 # The demo's arm builds the policy's 10 cm bridge: the one width the arm has built in every
@@ -101,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate = commands.add_parser("evaluate", help="evaluate a policy on fixed cases")
     evaluate.add_argument("--checkpoint", type=Path, required=True)
     evaluate.add_argument("--cases", choices=["hard", "all"], default="hard")
-    evaluate.add_argument("--episodes", type=int, default=100)
+    evaluate.add_argument("--episodes", type=int, default=EVAL_EPISODES)
     evaluate.add_argument("--seed", type=int, default=0)
     evaluate.add_argument("--stochastic", action="store_true")
     evaluate.add_argument("--json", action="store_true")
@@ -116,7 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
                           help="default: all five, PPG shared first")
     ablation.add_argument("--set", action="append", default=[], metavar="FIELD=JSON",
                           help="a TrainConfig field for every run (repeatable)")
-    ablation.add_argument("--episodes", type=int, default=100, help="hard cases evaluated")
+    ablation.add_argument("--episodes", type=int, default=EVAL_EPISODES,
+                          help="hard cases evaluated")
     ablation.add_argument("--report-only", action="store_true",
                           help="train nothing; evaluate the runs there are")
     ablation.add_argument("--no-progress", action="store_true")

@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from bridgecraft.agents import checkpoint as ckpt
-from bridgecraft.agents.checkpoint import load_policy_and_tasks
 from bridgecraft.agents.evaluate import evaluate
 from bridgecraft.agents.plot import plot_runs
 from bridgecraft.agents.train import CHECKPOINT, MODEL, train
 from bridgecraft.agents.train_config import TrainConfig
+from bridgecraft.env.tasks import EVAL_EPISODES
 
 # name: (TrainConfig fields, the paper's Table I mean and std over its 3 seeds at 2e7 steps)
 VARIANTS: dict[str, tuple[dict, tuple[float, float]]] = {
@@ -32,7 +32,6 @@ VARIANTS: dict[str, tuple[dict, tuple[float, float]]] = {
     "ppg_shared_no_cl": ({"algo": "ppg", "arch": "shared", "curriculum": False},
                          (0.430, 0.220)),
 }
-EVAL_EPISODES = 100
 
 
 def schedule(variants: list[str], seeds: list[int]) -> list[tuple[str, int]]:
@@ -71,13 +70,13 @@ def run_ablation(base: TrainConfig, out: Path, variants: list[str], seeds: list[
 def _run_figures(directory: Path, episodes: int) -> dict:
     finished = (directory / MODEL).is_file()
     path = directory / (MODEL if finished else CHECKPOINT)
-    policy, scene, task = load_policy_and_tasks(path)
+    payload = ckpt.load(path)
+    policy, scene, task = ckpt.policy_and_tasks(payload, path)
     figures = evaluate(policy, scene, task, cases="hard", episodes=episodes)
-    config = json.loads((directory / "config.json").read_text())
-    saved = ckpt.load(path)
-    steps = saved["env_steps"] if "env_steps" in saved else saved["info"]["env_steps"]
-    return {"run": directory.name, "finished": finished, "env_steps": steps,
-            "budget": config["total_steps"], "success_rate": figures["success_rate"],
+    facts = ckpt.run_facts(payload)
+    return {"run": directory.name, "finished": finished, "env_steps": facts["env_steps"],
+            "budget": facts["train_config"]["total_steps"],
+            "success_rate": figures["success_rate"],
             "mean_excess_blocks": figures["mean_excess_blocks"]}
 
 

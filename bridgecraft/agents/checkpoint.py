@@ -55,12 +55,26 @@ def load_policy(path: str | Path, num_y: int | None = None, num_z: int | None = 
 def load_policy_and_tasks(path: str | Path) -> tuple[BlueprintPolicy, SceneConfig, TaskConfig]:
     """The policy and the scene and task it was trained on (defaults if the file does not
     say)."""
+    return policy_and_tasks(load(path), path)
+
+
+def policy_and_tasks(payload: dict, path) -> tuple[BlueprintPolicy, SceneConfig, TaskConfig]:
+    """`load_policy_and_tasks` of a payload already loaded from `path`."""
     from bridgecraft.agents.train_config import TrainConfig
 
-    payload = load(path)
-    saved = payload.get("train_config") or payload.get("info", {}).get("train_config")
+    saved = run_facts(payload)["train_config"]
     config = TrainConfig.from_dict(saved) if saved else TrainConfig()
     return _policy_from(payload, path), config.scene_config(), config.task_config()
+
+
+RUN_FACTS = ("train_config", "iteration", "env_steps", "wall_clock_s")
+
+
+def run_facts(payload: dict) -> dict:
+    """The training run's configuration and progress, from a training checkpoint (top
+    level) or a model file (its `info`); None for what the file does not say."""
+    info = payload.get("info", {})
+    return {key: payload.get(key, info.get(key)) for key in RUN_FACTS}
 
 
 def _policy_from(payload: dict, path, num_y=None, num_z=None, num_angle=None):

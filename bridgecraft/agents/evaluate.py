@@ -17,7 +17,7 @@ from bridgecraft.agents.policy import BlueprintPolicy
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design import DesignError, min_blocks
 from bridgecraft.env import BridgeEnv, case_set
-from bridgecraft.env.tasks import Case
+from bridgecraft.env.tasks import EVAL_EPISODES, Case
 
 
 def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
@@ -71,7 +71,8 @@ def summarise(records: list[dict]) -> dict:
 
 
 def evaluate(policy: BlueprintPolicy, scene: SceneConfig | None = None,
-             task: TaskConfig | None = None, cases: str = "hard", episodes: int = 100,
+             task: TaskConfig | None = None, cases: str = "hard",
+             episodes: int = EVAL_EPISODES,
              seed: int = 0, deterministic: bool = True) -> dict:
     scene = scene if scene is not None else SceneConfig()
     task = task if task is not None else TaskConfig()

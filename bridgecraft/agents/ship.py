@@ -22,8 +22,7 @@ from bridgecraft.agents import checkpoint as ckpt
 from bridgecraft.agents.checkpoint import load_policy_and_tasks
 from bridgecraft.agents.evaluate import evaluate
 from bridgecraft.agents.train import CHECKPOINT, MODEL
-
-EVAL_EPISODES = 100
+from bridgecraft.env.tasks import EVAL_EPISODES
 
 
 def hardware() -> str:
@@ -34,10 +33,8 @@ def hardware() -> str:
 def ship(run_dir: Path, models: Path, name: str) -> dict:
     source = run_dir / (MODEL if (run_dir / MODEL).is_file() else CHECKPOINT)
     payload = ckpt.load(source)
-    info = payload.get("info", {})
-    facts = {key: payload.get(key, info.get(key))
-             for key in ("train_config", "iteration", "env_steps", "wall_clock_s")}
-    policy, scene, task = load_policy_and_tasks(source)
+    facts = ckpt.run_facts(payload)
+    policy, _, _ = ckpt.policy_and_tasks(payload, source)
     target = models / f"{name}.pt"
     ckpt.save_model(policy, target, facts)
     shipped, scene, task = load_policy_and_tasks(target)  # evaluate what is shipped

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Literal
 
 from bridgecraft.config import SceneConfig, TaskConfig, override
+from bridgecraft.env.tasks import EVAL_EPISODES
 
 
 @dataclass(frozen=True)
@@ -51,7 +52,7 @@ class TrainConfig:
     # Deterministic evaluation on the fixed hard cases of `bridgecraft evaluate` (seed 0)
     # every `eval_every` iterations and at the end, for the learning curves; 0: never.
     eval_every: int = 5
-    eval_episodes: int = 100
+    eval_episodes: int = EVAL_EPISODES
     scene: dict = field(default_factory=dict)  # SceneConfig overrides
     task: dict = field(default_factory=dict)  # TaskConfig overrides
 

@@ -4,10 +4,10 @@ A learned policy's blueprint is a full episode: it places blocks, moves some of 
 and sends some back to staging. What it designed is the structure standing at the end. This
 replays the blueprint in the design simulator and returns, for every block left in the
 valley, an instruction that puts it where it came to rest, layer by layer from the bottom
-(a layer is LAYER_HEIGHT of height of a block's lowest point) and left to right within a
-layer, so that every block's supports are placed before it and the decks of a layer are
-laid in order. A settled angle within ANGLE_SNAP of the action grid is snapped onto it (a
-pillar at 89.98 degrees is a pillar).
+(layers of half a block's thickness, by the height of a block's lowest point) and left to
+right within a layer, so that every block's supports are placed before it and the decks of
+a layer are laid in order. A settled angle within ANGLE_SNAP of the action grid is snapped
+onto it (a pillar at 89.98 degrees is a pillar).
 """
 
 from __future__ import annotations

@@ -8,6 +8,8 @@ import numpy as np
 
 from bridgecraft.config import SceneConfig, TaskConfig
 
+EVAL_EPISODES = 100  # the paper evaluates its policies on 100 hard cases
+
 
 @dataclass(frozen=True)
 class Case:

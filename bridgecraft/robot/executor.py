@@ -189,12 +189,9 @@ class Builder:
     def staged_blocks(self) -> list[BlockEstimate]:
         return detect_blocks(self.camera, self.arm.data, *self.region)
 
-    @property
-    def _deck_top(self) -> float:
-        return self.scene.cliff_height + self.scene.block_thickness
-
     def _deck_intervals(self, gap_tolerance: float) -> list[tuple[float, float]]:
-        return self._top_intervals(self._deck_top, gap_tolerance)
+        deck_top = self.scene.cliff_height + self.scene.block_thickness
+        return self._top_intervals(deck_top, gap_tolerance)
 
     def _top_intervals(self, height: float, gap_tolerance: float) -> list[tuple[float, float]]:
         # Only top faces at `height` (end faces seen obliquely would fill the cracks in), and
