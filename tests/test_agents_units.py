@@ -166,3 +166,18 @@ def test_curriculum_rules():
     assert fixed.update() == 0.91
     with pytest.raises(ValueError, match="fixed p must be in"):
         CurriculumConfig(fixed=2.0)
+
+
+def test_length_scale_multiplies_positions_and_velocities_only():
+    obs = env_obs(batch=2)
+    obs[:, :, 6:9] = 0.01  # give the velocities something to scale
+    base = BlueprintPolicy(PolicyConfig(141, 61, 13))
+    scaled = BlueprintPolicy(PolicyConfig(141, 61, 13, length_scale=20.0))
+    scaled.load_state_dict(base.state_dict())  # the scale is not a saved parameter
+    expected = obs.clone()
+    expected[:, :, 0:3] *= 20.0
+    expected[:, :, 6:9] *= 20.0
+    valid = torch.ones(obs.shape[:2], dtype=torch.bool)
+    torch.testing.assert_close(scaled.extractor(obs, valid), base.extractor(expected, valid))
+    with pytest.raises(ValueError, match="length_scale must be > 0, got 0"):
+        PolicyConfig(141, 61, 13, length_scale=0.0)

@@ -1,6 +1,7 @@
 """The attention blueprint policy: object-centric extractor, policy head, value head.
 
-Extractor (the paper's): tokens (B, M, 14) -> two-layer MLP embedding -> `n_attention`
+Extractor (the paper's): tokens (B, M, 14) -> lengths scaled by `length_scale` (1: the
+paper's metres) -> two-layer MLP embedding -> `n_attention`
 attention blocks (q, k, v linear, scaled dot-product attention over the valid tokens, output
 linear, residual, feed-forward) -> features (B, M, feature_dim).
 
@@ -26,7 +27,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from bridgecraft.env.observation import CLIFF_TYPE, OBJECT_DIM
+from bridgecraft.env.observation import CLIFF_TYPE, LINEAR_VELOCITY, OBJECT_DIM, POSITION
 
 TYPE_COLUMN = 12
 MASKED_LOGIT = -1e9  # finite, so that masked entries give 0 probability and no NaN
@@ -41,11 +42,17 @@ class PolicyConfig:
     feature_dim: int = 64
     n_attention: int = 3
     autoregressive: bool = False
+    # Positions and linear velocities are multiplied by this before the embedding. In metres
+    # (1, the paper's state) one 5 mm action bin moves an input by 0.005, which freshly
+    # initialised layers barely resolve; 20 measures lengths in block thicknesses.
+    length_scale: float = 1.0
     object_dim: int = OBJECT_DIM
 
     def __post_init__(self) -> None:
         if self.arch not in ("shared", "dual"):
             raise ValueError(f"arch must be 'shared' or 'dual', got {self.arch!r}")
+        if not self.length_scale > 0:
+            raise ValueError(f"length_scale must be > 0, got {self.length_scale}")
         if self.n_attention < 1 or self.feature_dim < 1:
             raise ValueError(f"n_attention and feature_dim must be >= 1, got {self}")
 
@@ -85,9 +92,14 @@ class Extractor(nn.Module):
         dim = config.feature_dim
         self.embed = nn.Sequential(mlp([config.object_dim, dim, dim]), nn.ReLU())
         self.blocks = nn.ModuleList(AttentionBlock(dim) for _ in range(config.n_attention))
+        scale = torch.ones(config.object_dim)
+        if config.length_scale != 1.0:
+            scale[POSITION] = scale[LINEAR_VELOCITY] = config.length_scale
+        # Not saved in state dicts: it follows from the config, and older files lack it.
+        self.register_buffer("input_scale", scale, persistent=False)
 
     def forward(self, obs: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
-        x = self.embed(obs)
+        x = self.embed(obs * self.input_scale)
         for block in self.blocks:
             x = block(x, valid)
         return x

@@ -36,7 +36,7 @@ def make_policy(config: TrainConfig) -> BlueprintPolicy:
     return BlueprintPolicy(PolicyConfig(
         num_y=task.y_grid.count, num_z=task.z_grid.count, num_angle=task.angle_grid.count,
         arch=config.arch, feature_dim=config.feature_dim, n_attention=config.n_attention,
-        autoregressive=config.autoregressive))
+        autoregressive=config.autoregressive, length_scale=config.length_scale))
 
 
 def make_curriculum(config: TrainConfig) -> AdaptiveCurriculum:

@@ -20,6 +20,7 @@ class TrainConfig:
     algo: Literal["ppg", "ppo"] = "ppg"
     arch: Literal["shared", "dual"] = "shared"
     autoregressive: bool = False  # target bins conditioned on the chosen block
+    length_scale: float = 1.0  # policy input lengths x this; 1: the paper's metres (PolicyConfig)
     curriculum: bool = True  # False: hard cases with fixed probability 0.91
     total_steps: int = 20_000_000  # the paper's budget
     seed: int = 0
@@ -70,6 +71,8 @@ class TrainConfig:
         if self.eval_every < 0 or self.eval_episodes < 1:
             raise ValueError(f"eval_every must be >= 0 and eval_episodes >= 1, got "
                              f"{self.eval_every}, {self.eval_episodes}")
+        if not self.length_scale > 0:
+            raise ValueError(f"length_scale must be > 0, got {self.length_scale}")
         if self.batch_size % self.n_minibatches:
             raise ValueError(f"num_envs * n_steps ({self.batch_size}) must be divisible by "
                              f"n_minibatches ({self.n_minibatches})")
