@@ -10,6 +10,7 @@ from bridgecraft.config import SceneConfig
 from bridgecraft.design import design
 from bridgecraft.robot.executor import (
     BRIDGE_CAMERA_SIZE,
+    CLIFF_SPOT_INSET,
     STAND_IN_CLEARANCE,
     Builder,
     effective_targets,
@@ -157,3 +158,25 @@ def test_stand_ins_for_a_pillar_near_a_cliff():
                (p[1] for p in builder._stand_ins(target)))
     narrow = Builder(SCENE, 0.109, center=0.022)  # a T whose pillar is mid-gap: nowhere nearer
     assert narrow._stand_ins(np.array([0.0, 0.02, 0.06])) == []
+
+
+def test_pillar_with_no_room_for_the_sideways_hand_is_carried_upright():
+    # The T of a 10.9 cm gap: its pillar's faces are 3 cm from both cliffs, where neither
+    # the sideways hand nor a stand-in fits; it is stood up on a cliff top, regrasped
+    # top-down at its centre and lowered in.
+    width, center = 0.1086, 0.022
+    builder = Builder(SCENE, width, center=center)
+    target = np.array([0.0, 0.02, 0.06])
+    spots = builder._cliff_top_spots(target)
+    left_edge = center - width / 2  # the target is left of the middle: that cliff first
+    assert spots[0][1] == pytest.approx(left_edge - CLIFF_SPOT_INSET)
+    assert spots[0][2] == pytest.approx(SCENE.cliff_height + SCENE.block_length / 2)
+    pillar = Instruction(0, 0.02, 0.06, 90.0)
+    report = builder.build([pillar])
+    placement = report.placements[0]
+    assert placement.status == "placed", placement.status
+    # Across the gap and in height it is where it belongs; along the cliffs (x, which the
+    # bridge does not depend on) the opening fingers drag it by up to ~1.5 cm (measured).
+    settled = builder.arm.data.xpos[builder.arm.ids.block_bodies[builder.physical[0]]]
+    assert abs(settled[1] - target[1]) < 0.005 and abs(settled[2] - target[2]) < 0.003
+    assert placement.angle_error_deg < 3.0

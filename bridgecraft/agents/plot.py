@@ -19,7 +19,9 @@ import numpy as np
 # column, title, smoothed
 CURVES = (("eval_hard_success", "success on the 100 hard cases (deterministic)", False),
           ("hard_success_rate", "training success on hard cases (sampled)", True),
+          ("episode_success", "training success, all episodes (sampled)", True),
           ("episode_return", "mean training episode return", True))
+RATES = 3  # the first three curves are rates in [0, 1]
 
 
 def run_label(run_dir: Path) -> str:
@@ -29,6 +31,8 @@ def run_label(run_dir: Path) -> str:
         label += " AR"
     if not config.get("curriculum", True):
         label += " w/o CL"
+    if config.get("length_scale", 1.0) != 1.0:
+        label += f" lengths x{config['length_scale']:g}"
     return label
 
 
@@ -65,7 +69,8 @@ def plot_runs(run_dirs: list[Path], out: Path, smooth: int = 5) -> Path:
     groups: dict[str, list[dict]] = defaultdict(list)
     for run_dir in run_dirs:
         groups[run_label(run_dir)].append(read_progress(run_dir))
-    figure, axes = plt.subplots(1, len(CURVES), figsize=(6 * len(CURVES), 4))
+    figure, axes = plt.subplots(2, 2, figsize=(12, 8))
+    axes = axes.ravel()
     for axis, (key, title, smoothed) in zip(axes, CURVES):
         for label, runs in sorted(groups.items()):
             # Each run's points where the column has values (evaluations are periodic).
@@ -85,7 +90,7 @@ def plot_runs(run_dirs: list[Path], out: Path, smooth: int = 5) -> Path:
         axis.set_xlabel("env steps")
         axis.set_title(title)
         axis.grid(alpha=0.3)
-    for axis in axes[:2]:
+    for axis in axes[:RATES]:
         axis.set_ylim(-0.02, 1.02)
     axes[1].legend()
     figure.tight_layout()

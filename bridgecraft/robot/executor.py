@@ -8,8 +8,10 @@ valley, the arm takes a block that its camera sees in the staging row, grasps it
 its centre of mass across its 5 cm faces, carries it along a collision-free RRT-Connect
 path, and lowers it to the target along the grasp's approach axis. A pillar is the block
 turned upright: the arm holds it sideways, approaching horizontally from the front, which
-the box's symmetries allow (`placement_grasps`). The built scene is judged with the same
-ray-cast success test as the design simulator.
+the box's symmetries allow (`placement_grasps`). Where the sideways hand does not fit (near
+a cliff) the pillar is stood up further in and slid there, or, as a last resort, stood up on
+a cliff top, regrasped top-down and lowered in. The built scene is judged
+with the same ray-cast success test as the design simulator.
 """
 
 from __future__ import annotations
@@ -67,6 +69,13 @@ STAND_IN_STEP = 0.01
 STAND_IN_RANGE = 0.10
 STAND_IN_CLEARANCE = 0.05
 SLIDE_ATTEMPTS, SLIDE_TOLERANCE = 3, 0.002  # slides of a pillar, each measured afterwards
+# Where no stand-in fits either (a pillar in a gap about a block wide has a cliff within a
+# hand's width on both sides), the pillar is stood up on top of a cliff, CLIFF_SPOT_INSET in
+# from its edge and CLIFF_SPOT_X towards the arm (the top-down regrasp above it is at the edge
+# of the arm's reach at x = 0, measured), regrasped top-down at its centre of mass (held at its upper end it
+# swings in the fingers while carried: a 3 cm error, measured) and lowered into the gap from
+# above (`carry_upright`).
+CLIFF_SPOT_INSET, CLIFF_SPOT_X = 0.12, 0.05
 TOP_BAND = 0.004  # m around a top face's height that counts as that face
 HOME_TOLERANCE = 0.01  # rad
 DECK_STRIP_HALF_WIDTH = 0.003  # m either side of the plane x = 0 where deck tops are measured
@@ -158,6 +167,20 @@ def squared_in_hand(in_hand_rotation: np.ndarray) -> np.ndarray:
         long_axis = -long_axis
     seen_yaw = np.arctan2(-long_axis[0], long_axis[1])
     return rotation_z(GRASP_YAW - seen_yaw) @ in_hand_rotation
+
+
+def square_top_down() -> np.ndarray:
+    """The top-down grasp, fingers closing along world x (parallel to the cliff faces), that
+    holds a block square to the world axes once closed: the closed fingers hold a block turned
+    by GRASP_YAW about the approach axis, which points down, so a hand turned psi about
+    world z holds it at psi - GRASP_YAW."""
+    return grasp_rotation(TOP_DOWN, np.array([np.cos(GRASP_YAW), np.sin(GRASP_YAW), 0.0]))
+
+
+def snapped_in_hand(in_hand_rotation: np.ndarray) -> np.ndarray:
+    """An upright block held top-down across square faces: the closing fingers align its
+    faces with the grasp axes, turned by GRASP_YAW about the approach axis."""
+    return rotation_z(GRASP_YAW) @ np.round(in_hand_rotation)
 
 
 def effective_targets(instructions: list[Instruction], scene: SceneConfig, gap: float,
@@ -260,9 +283,7 @@ class Builder:
         `lift` (0: slide it on its supports), move by `shift` (x, y), set it down pressing
         RELEASE_PRESS and let go."""
         arm = self.arm
-        # The closed fingers hold a block turned by GRASP_YAW about the approach axis, which
-        # points down: a hand turned psi about world z holds it at psi - GRASP_YAW.
-        rotation = grasp_rotation(TOP_DOWN, np.array([np.cos(GRASP_YAW), np.sin(GRASP_YAW), 0]))
+        rotation = square_top_down()
         moved = position + [shift[0], shift[1], 0.0]
         arm.move_to(arm.solve(position + [0, 0, APPROACH_DISTANCE], rotation))
         arm.move_line(position, rotation)
@@ -280,8 +301,7 @@ class Builder:
 
     def _identify(self, estimate: BlockEstimate) -> int:
         """Which physical block the estimate is, for bookkeeping of the report only."""
-        positions = self.arm.data.xpos[self.arm.ids.block_bodies]
-        return int(np.argmin(np.linalg.norm(positions - estimate.center, axis=1)))
+        return self._identify_at(estimate.center)
 
     # ------------------------------------------------------------------ one instruction
     def pick(self, estimate: BlockEstimate, physical: int) -> None:
@@ -348,7 +368,8 @@ class Builder:
     def place_block(self, target: np.ndarray, target_rotation: np.ndarray,
                     angle: float) -> None:
         """Place the held block; a pillar the hand cannot reach sideways where it belongs
-        is stood up further from the cliff and slid there (`STAND_IN_*`)."""
+        is stood up further from the cliff and slid there (`STAND_IN_*`), or else carried
+        upright from a cliff top (`carry_upright`)."""
         try:
             self.place(target, target_rotation)
             return
@@ -361,8 +382,15 @@ class Builder:
                 self.place(stand_in, target_rotation)
                 break
         else:
-            raise MotionError(f"{direct_error}; nor stood up within {STAND_IN_RANGE} m of "
-                              f"it to slide it there")
+            try:
+                # Not slid afterwards: gripped at its top in a narrow gap, an upright block
+                # swings (a 10-40 mm error, measured).
+                self.carry_upright(target, target_rotation)
+                return
+            except MotionError as carry_error:
+                raise MotionError(f"{direct_error}; nor stood up within {STAND_IN_RANGE} m "
+                                  f"of it to slide it there; nor carried upright: "
+                                  f"{carry_error}") from carry_error
         top = target[2] + self.scene.block_length / 2
         seen_near = stand_in[:2]
         for _ in range(SLIDE_ATTEMPTS):
@@ -379,6 +407,52 @@ class Builder:
             grip = np.array([seen[0], seen[1], top - self.scene.block_thickness / 2])
             self._slide(grip, shift, SLIDE_LIFT)
             seen_near = target[:2]
+
+    def carry_upright(self, target: np.ndarray, target_rotation: np.ndarray) -> None:
+        """Stand the held block up on top of a cliff (nearest first; nothing is there while
+        pillars go up, and the sideways hand has room), see its top face from the bridge
+        camera, regrasp it top-down at its centre and lower it into place from above."""
+        errors = []
+        for spot in self._cliff_top_spots(target):
+            try:
+                self.place(spot, target_rotation)
+                break
+            except MotionError as error:
+                errors.append(str(error))
+        else:
+            raise MotionError(f"cannot stand it up on either cliff: {'; '.join(errors)}")
+        arm, length = self.arm, self.scene.block_length
+        block = self._identify_at(spot)
+        self._go_home()  # out of the camera's view
+        top = spot[2] + length / 2
+        seen = top_face_center(self.bridge_camera, arm.data, top, TOP_BAND, spot[:2],
+                               radius=self.scene.block_thickness)
+        if seen is None:
+            raise MotionError(f"the block stood up on the cliff at "
+                              f"{np.round(spot[:2], 3).tolist()} is not seen standing there")
+        center = np.array([*seen, spot[2]])
+        rotation = square_top_down()
+        arm.move_to(arm.solve(center + [0, 0, APPROACH_DISTANCE], rotation))
+        arm.move_line(center, rotation)
+        hand_position, hand_rotation = arm.grasp_pose()
+        arm.grip(True)
+        arm.move_line(center + [0, 0, APPROACH_DISTANCE], rotation)
+        in_hand = hand_rotation.T @ (center - hand_position)
+        in_hand[0] = 0.0  # closing centres it across the fingers (grasp x)
+        arm.held = HeldBlock(block, in_hand, snapped_in_hand(hand_rotation.T @ target_rotation))
+        self.place(target, target_rotation)
+
+    def _cliff_top_spots(self, target: np.ndarray) -> list[np.ndarray]:
+        """Upright block centres on the cliff tops (`CLIFF_SPOT_*`), the cliff nearer to
+        `target` first."""
+        z = self.scene.cliff_height + self.scene.block_length / 2
+        offset = self.gap / 2 + CLIFF_SPOT_INSET
+        spots = [np.array([CLIFF_SPOT_X, self.center + side * offset, z]) for side in (-1.0, 1.0)]
+        return sorted(spots, key=lambda spot: abs(spot[1] - target[1]))
+
+    def _identify_at(self, position: np.ndarray) -> int:
+        positions = self.arm.data.xpos[self.arm.ids.block_bodies]
+        return int(np.argmin(np.linalg.norm(positions - position, axis=1)))
 
     def _stand_ins(self, target: np.ndarray) -> list[np.ndarray]:
         """Positions nearer the middle of the gap than `target`, nearest first, where the
