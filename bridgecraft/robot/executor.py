@@ -10,8 +10,8 @@ path, and lowers it to the target along the grasp's approach axis. A pillar is t
 turned upright: the arm holds it sideways, approaching horizontally from the front, which
 the box's symmetries allow (`placement_grasps`). Where the sideways hand does not fit (near
 a cliff) the pillar is stood up further in and slid there, or, as a last resort, stood up on
-a cliff top, regrasped top-down and lowered in. The built scene is judged
-with the same ray-cast success test as the design simulator.
+a cliff top, regrasped top-down and lowered in. The built scene is judged with the same
+ray-cast success test as the design simulator.
 """
 
 from __future__ import annotations
@@ -71,10 +71,10 @@ STAND_IN_CLEARANCE = 0.05
 SLIDE_ATTEMPTS, SLIDE_TOLERANCE = 3, 0.002  # slides of a pillar, each measured afterwards
 # Where no stand-in fits either (a pillar in a gap about a block wide has a cliff within a
 # hand's width on both sides), the pillar is stood up on top of a cliff, CLIFF_SPOT_INSET in
-# from its edge and CLIFF_SPOT_X towards the arm (the top-down regrasp above it is at the edge
-# of the arm's reach at x = 0, measured), regrasped top-down at its centre of mass (held at its upper end it
-# swings in the fingers while carried: a 3 cm error, measured) and lowered into the gap from
-# above (`carry_upright`).
+# from its edge and CLIFF_SPOT_X towards the arm (at x = 0 the top-down regrasp above it is
+# at the edge of the arm's reach, measured), regrasped top-down at its centre of mass (held
+# at its upper end it swings in the fingers while carried: a 3 cm error, measured) and
+# lowered into the gap from above (`carry_upright`).
 CLIFF_SPOT_INSET, CLIFF_SPOT_X = 0.12, 0.05
 TOP_BAND = 0.004  # m around a top face's height that counts as that face
 HOME_TOLERANCE = 0.01  # rad
@@ -412,6 +412,7 @@ class Builder:
         """Stand the held block up on top of a cliff (nearest first; nothing is there while
         pillars go up, and the sideways hand has room), see its top face from the bridge
         camera, regrasp it top-down at its centre and lower it into place from above."""
+        arm, block = self.arm, self.arm.held.block
         errors = []
         for spot in self._cliff_top_spots(target):
             try:
@@ -421,10 +422,8 @@ class Builder:
                 errors.append(str(error))
         else:
             raise MotionError(f"cannot stand it up on either cliff: {'; '.join(errors)}")
-        arm, length = self.arm, self.scene.block_length
-        block = self._identify_at(spot)
         self._go_home()  # out of the camera's view
-        top = spot[2] + length / 2
+        top = spot[2] + self.scene.block_length / 2
         seen = top_face_center(self.bridge_camera, arm.data, top, TOP_BAND, spot[:2],
                                radius=self.scene.block_thickness)
         if seen is None:
