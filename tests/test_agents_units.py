@@ -181,3 +181,24 @@ def test_length_scale_multiplies_positions_and_velocities_only():
     torch.testing.assert_close(scaled.extractor(obs, valid), base.extractor(expected, valid))
     with pytest.raises(ValueError, match="length_scale must be > 0, got 0"):
         PolicyConfig(141, 61, 13, length_scale=0.0)
+
+
+def test_evaluation_summary_numbers():
+    from bridgecraft.agents.evaluate import summarise
+
+    def record(success, used, minimum, corrections=0, removals=0):
+        return {"success": success, "blocks_used": used, "min_blocks": minimum,
+                "flatness": 0.1 if success else 0.0, "return": 1.0,
+                "corrections": corrections, "removals": removals}
+
+    records = [record(True, 5, 5), record(True, 7, 5, corrections=2), record(False, 7, 7),
+               record(True, 1, 1, removals=1), record(False, 3, None)]
+    summary = summarise(records)
+    assert summary["success_rate"] == pytest.approx(3 / 5)
+    assert summary["success_by_min_blocks"] == {
+        "1": {"episodes": 1, "success_rate": 1.0}, "5": {"episodes": 2, "success_rate": 1.0},
+        "7": {"episodes": 1, "success_rate": 0.0}, "none": {"episodes": 1, "success_rate": 0.0}}
+    assert summary["mean_excess_blocks"] == pytest.approx(2 / 3)  # 0, 2, 0 over the solved
+    assert summary["minimal_material_rate"] == pytest.approx(2 / 3)
+    assert summary["correction_rate"] == pytest.approx(1 / 5)
+    assert summary["removal_rate"] == pytest.approx(1 / 5)

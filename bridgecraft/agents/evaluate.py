@@ -1,9 +1,10 @@
 """Evaluate a policy on a fixed, seeded set of cases.
 
 Every case runs the full horizon; an episode succeeds when a bridge stands at its last step.
-Metrics: success rate; mean blocks in the valley at the end; over solved cases, the excess
-over the oracle's minimum for that gap, the share built with the minimum, and the flatness
-term R_flat; and the two emergent behaviours the paper shows, as rates per episode:
+Metrics: success rate, also by bridge size (the oracle's minimum number of blocks for the
+gap); mean blocks in the valley at the end; over solved cases, the excess over the oracle's
+minimum for that gap, the share built with the minimum, and the flatness term R_flat; and the
+two emergent behaviours the paper shows, as rates per episode:
 *corrections* (a block already standing in the valley is placed again somewhere else in the
 valley) and *removals* (a block in the valley is sent back to staging by a reset action).
 """
@@ -54,12 +55,23 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
     return records
 
 
+def success_by_size(records: list[dict]) -> dict[str, dict]:
+    """{minimum blocks (or "none" where the oracle has no design): episodes, success rate}."""
+    groups: dict[str, list[bool]] = {}
+    for record in sorted(records, key=lambda r: (r["min_blocks"] is None, r["min_blocks"] or 0)):
+        key = "none" if record["min_blocks"] is None else str(record["min_blocks"])
+        groups.setdefault(key, []).append(bool(record["success"]))
+    return {key: {"episodes": len(values), "success_rate": float(np.mean(values))}
+            for key, values in groups.items()}
+
+
 def summarise(records: list[dict]) -> dict:
     solved = [r for r in records if r["success"]]
     excess = [r["blocks_used"] - r["min_blocks"] for r in solved if r["min_blocks"] is not None]
     return {
         "episodes": len(records),
         "success_rate": len(solved) / len(records),
+        "success_by_min_blocks": success_by_size(records),
         "mean_blocks_used": float(np.mean([r["blocks_used"] for r in records])),
         "mean_excess_blocks": float(np.mean(excess)) if excess else None,
         "minimal_material_rate": float(np.mean([e == 0 for e in excess])) if excess else None,
