@@ -160,23 +160,30 @@ def test_stand_ins_for_a_pillar_near_a_cliff():
     assert narrow._stand_ins(np.array([0.0, 0.02, 0.06])) == []
 
 
-def test_pillar_with_no_room_for_the_sideways_hand_is_carried_upright():
+def test_pillar_with_no_room_for_the_sideways_hand_is_carried_upright(monkeypatch):
     # The T of a 10.9 cm gap: its pillar's faces are 3 cm from both cliffs, where neither
     # the sideways hand nor a stand-in fits; it is stood up on a cliff top, regrasped
     # top-down at its centre and lowered in.
     width, center = 0.1086, 0.022
     builder = Builder(SCENE, width, center=center)
     target = np.array([0.0, 0.02, 0.06])
-    spots = builder._cliff_top_spots(target)
+    assert builder._stand_ins(target) == []
     left_edge = center - width / 2  # the target is left of the middle: that cliff first
-    assert spots[0][1] == pytest.approx(left_edge - CLIFF_SPOT_INSET)
-    assert spots[0][2] == pytest.approx(SCENE.cliff_height + SCENE.block_length / 2)
-    pillar = Instruction(0, 0.02, 0.06, 90.0)
-    report = builder.build([pillar])
+    spots = builder._cliff_top_spots(target)
+    assert [spot[1] for spot in spots] == pytest.approx(
+        [left_edge - CLIFF_SPOT_INSET, center + width / 2 + CLIFF_SPOT_INSET])
+    carried = []
+    original = Builder.carry_upright
+    monkeypatch.setattr(Builder, "carry_upright",
+                        lambda self, *args: carried.append(args) or original(self, *args))
+    report = builder.build([Instruction(0, 0.02, 0.06, 90.0)])
     placement = report.placements[0]
     assert placement.status == "placed", placement.status
+    assert len(carried) == 1
+    assert builder.occupied_spots == []  # lifted off the cliff again
     # Across the gap and in height it is where it belongs; along the cliffs (x, which the
-    # bridge does not depend on) the opening fingers drag it by up to ~1.5 cm (measured).
+    # bridge does not depend on) the opening fingers drag it by 2-15 mm (measured).
+    aim = np.array(placement.target)
     settled = builder.arm.data.xpos[builder.arm.ids.block_bodies[builder.physical[0]]]
-    assert abs(settled[1] - target[1]) < 0.005 and abs(settled[2] - target[2]) < 0.003
+    assert abs(settled[1] - aim[1]) < 0.005 and abs(settled[2] - aim[2]) < 0.003
     assert placement.angle_error_deg < 3.0

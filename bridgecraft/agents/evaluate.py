@@ -55,7 +55,7 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
     return records
 
 
-def success_by_size(records: list[dict]) -> dict[str, dict]:
+def success_by_min_blocks(records: list[dict]) -> dict[str, dict]:
     """{minimum blocks (or "none" where the oracle has no design): episodes, success rate}."""
     groups: dict[str, list[bool]] = {}
     for record in sorted(records, key=lambda r: (r["min_blocks"] is None, r["min_blocks"] or 0)):
@@ -71,7 +71,7 @@ def summarise(records: list[dict]) -> dict:
     return {
         "episodes": len(records),
         "success_rate": len(solved) / len(records),
-        "success_by_min_blocks": success_by_size(records),
+        "success_by_min_blocks": success_by_min_blocks(records),
         "mean_blocks_used": float(np.mean([r["blocks_used"] for r in records])),
         "mean_excess_blocks": float(np.mean(excess)) if excess else None,
         "minimal_material_rate": float(np.mean([e == 0 for e in excess])) if excess else None,

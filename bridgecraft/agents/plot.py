@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-# column, title, smoothed
-CURVES = (("eval_hard_success", "success on the 100 hard cases (deterministic)", False),
-          ("hard_success_rate", "training success on hard cases (sampled)", True),
-          ("episode_success", "training success, all episodes (sampled)", True),
-          ("episode_return", "mean training episode return", True))
-RATES = 3  # the first three curves are rates in [0, 1]
+# column, title, smoothed, a rate in [0, 1]
+CURVES = (("eval_hard_success", "success on the 100 hard cases (deterministic)", False, True),
+          ("hard_success_rate", "training success on hard cases (sampled)", True, True),
+          ("episode_success", "training success, all episodes (sampled)", True, True),
+          ("episode_return", "mean training episode return", True, False))
+PANEL_COLUMNS = 2
 
 
 def run_label(run_dir: Path) -> str:
@@ -49,7 +49,7 @@ def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
         return np.array([float(r[name]) if r.get(name) not in (None, "") else np.nan
                          for r in rows])
 
-    return {"env_steps": column("env_steps"), **{key: column(key) for key, _, _ in CURVES}}
+    return {"env_steps": column("env_steps"), **{key: column(key) for key, *_ in CURVES}}
 
 
 def _smooth(values: np.ndarray, window: int) -> np.ndarray:
@@ -69,9 +69,10 @@ def plot_runs(run_dirs: list[Path], out: Path, smooth: int = 5) -> Path:
     groups: dict[str, list[dict]] = defaultdict(list)
     for run_dir in run_dirs:
         groups[run_label(run_dir)].append(read_progress(run_dir))
-    figure, axes = plt.subplots(2, 2, figsize=(12, 8))
+    rows = -(-len(CURVES) // PANEL_COLUMNS)
+    figure, axes = plt.subplots(rows, PANEL_COLUMNS, figsize=(6 * PANEL_COLUMNS, 4 * rows))
     axes = axes.ravel()
-    for axis, (key, title, smoothed) in zip(axes, CURVES):
+    for axis, (key, title, smoothed, rate) in zip(axes, CURVES):
         for label, runs in sorted(groups.items()):
             # Each run's points where the column has values (evaluations are periodic).
             series = [(r["env_steps"][~np.isnan(r[key])],
@@ -90,8 +91,8 @@ def plot_runs(run_dirs: list[Path], out: Path, smooth: int = 5) -> Path:
         axis.set_xlabel("env steps")
         axis.set_title(title)
         axis.grid(alpha=0.3)
-    for axis in axes[:RATES]:
-        axis.set_ylim(-0.02, 1.02)
+        if rate:
+            axis.set_ylim(-0.02, 1.02)
     axes[1].legend()
     figure.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)

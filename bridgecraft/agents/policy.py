@@ -44,7 +44,9 @@ class PolicyConfig:
     autoregressive: bool = False
     # Positions and linear velocities are multiplied by this before the embedding. In metres
     # (1, the paper's state) one 5 mm action bin moves an input by 0.005, which freshly
-    # initialised layers barely resolve; 20 measures lengths in block thicknesses.
+    # initialised layers barely resolve; 20 measures lengths in block thicknesses. A staged
+    # block's reset token is scaled with them (-20 there, -1 in its angles): still a value
+    # no block in the valley has, which is all the token needs.
     length_scale: float = 1.0
     object_dim: int = OBJECT_DIM
 

@@ -14,6 +14,7 @@ from bridgecraft.sim import BridgeSim
 OBJECT_DIM = 14
 CONFIG_DIM = 12  # entries hidden by the reset token
 POSITION, LINEAR_VELOCITY = slice(0, 3), slice(6, 9)  # the token's entries in metres (per s)
+ANGULAR_VELOCITY = slice(9, 12)
 BLOCK_TYPE, CLIFF_TYPE = 0.0, 1.0
 
 
@@ -32,7 +33,9 @@ def observe(sim: BridgeSim, step: int, horizon: int, reset_token: float) -> np.n
     poses = sim.block_poses()
     obs[:num_blocks, POSITION] = poses[:, :3]
     obs[:num_blocks, 3:6] = quat_to_euler(poses[:, 3:])
-    obs[:num_blocks, 6:12] = sim.block_velocities()
+    velocities = sim.block_velocities()
+    obs[:num_blocks, LINEAR_VELOCITY] = velocities[:, :3]
+    obs[:num_blocks, ANGULAR_VELOCITY] = velocities[:, 3:]
     obs[:num_blocks][~sim.active, :CONFIG_DIM] = reset_token
     obs[:num_blocks, 12] = BLOCK_TYPE
     obs[num_blocks:, POSITION] = sim.cliff_positions()

@@ -177,9 +177,10 @@ def square_top_down() -> np.ndarray:
     return grasp_rotation(TOP_DOWN, np.array([np.cos(GRASP_YAW), np.sin(GRASP_YAW), 0.0]))
 
 
-def snapped_in_hand(in_hand_rotation: np.ndarray) -> np.ndarray:
-    """An upright block held top-down across square faces: the closing fingers align its
-    faces with the grasp axes, turned by GRASP_YAW about the approach axis."""
+def upright_in_hand(in_hand_rotation: np.ndarray) -> np.ndarray:
+    """The rotation in the grasp frame of an upright block held top-down across square
+    faces: the closing fingers align its faces with the grasp axes, turned by GRASP_YAW about
+    the approach axis (`squared_in_hand` is the same for a block grasped lying)."""
     return rotation_z(GRASP_YAW) @ np.round(in_hand_rotation)
 
 
@@ -206,6 +207,7 @@ class Builder:
         self.region = staging_region(scene)
         self.physical: dict[int, int] = {}  # blueprint block id -> physical block index
         self.pillars: list[float] = []  # y of the pillars stood up so far
+        self.occupied_spots: list[np.ndarray] = []  # cliff-top spots a block was left on
         self.square_section = np.isclose(scene.block_depth, scene.block_thickness)
 
     # ------------------------------------------------------------------ perception
@@ -301,7 +303,8 @@ class Builder:
 
     def _identify(self, estimate: BlockEstimate) -> int:
         """Which physical block the estimate is, for bookkeeping of the report only."""
-        return self._identify_at(estimate.center)
+        positions = self.arm.data.xpos[self.arm.ids.block_bodies]
+        return int(np.argmin(np.linalg.norm(positions - estimate.center, axis=1)))
 
     # ------------------------------------------------------------------ one instruction
     def pick(self, estimate: BlockEstimate, physical: int) -> None:
@@ -409,9 +412,10 @@ class Builder:
             seen_near = target[:2]
 
     def carry_upright(self, target: np.ndarray, target_rotation: np.ndarray) -> None:
-        """Stand the held block up on top of a cliff (nearest first; nothing is there while
-        pillars go up, and the sideways hand has room), see its top face from the bridge
-        camera, regrasp it top-down at its centre and lower it into place from above."""
+        """Stand the held block up on top of a cliff (nearer cliff first; spots where an
+        earlier attempt left a block are skipped), see its top face from the bridge camera,
+        regrasp it top-down at its centre and lower it into place from above. If it cannot
+        be lowered in, it is stood back on the cliff top rather than let go near the gap."""
         arm, block = self.arm, self.arm.held.block
         errors = []
         for spot in self._cliff_top_spots(target):
@@ -422,6 +426,7 @@ class Builder:
                 errors.append(str(error))
         else:
             raise MotionError(f"cannot stand it up on either cliff: {'; '.join(errors)}")
+        self.occupied_spots.append(spot)  # until it is lifted off again
         self._go_home()  # out of the camera's view
         top = spot[2] + self.scene.block_length / 2
         seen = top_face_center(self.bridge_camera, arm.data, top, TOP_BAND, spot[:2],
@@ -434,24 +439,29 @@ class Builder:
         arm.move_to(arm.solve(center + [0, 0, APPROACH_DISTANCE], rotation))
         arm.move_line(center, rotation)
         hand_position, hand_rotation = arm.grasp_pose()
-        arm.grip(True)
-        arm.move_line(center + [0, 0, APPROACH_DISTANCE], rotation)
         in_hand = hand_rotation.T @ (center - hand_position)
         in_hand[0] = 0.0  # closing centres it across the fingers (grasp x)
-        arm.held = HeldBlock(block, in_hand, snapped_in_hand(hand_rotation.T @ target_rotation))
-        self.place(target, target_rotation)
+        arm.grip(True)
+        arm.held = HeldBlock(block, in_hand, upright_in_hand(hand_rotation.T @ target_rotation))
+        arm.move_line(center + [0, 0, APPROACH_DISTANCE], rotation)
+        self.occupied_spots.pop()
+        try:
+            self.place(target, target_rotation)
+        except MotionError:
+            with contextlib.suppress(MotionError):
+                self.place(spot, target_rotation)
+                self.occupied_spots.append(spot)
+            raise
 
     def _cliff_top_spots(self, target: np.ndarray) -> list[np.ndarray]:
         """Upright block centres on the cliff tops (`CLIFF_SPOT_*`), the cliff nearer to
         `target` first."""
         z = self.scene.cliff_height + self.scene.block_length / 2
         offset = self.gap / 2 + CLIFF_SPOT_INSET
-        spots = [np.array([CLIFF_SPOT_X, self.center + side * offset, z]) for side in (-1.0, 1.0)]
+        spots = [np.array([CLIFF_SPOT_X, self.center + side * offset, z]) for side in (-1.0, 1.0)
+                 if not any(np.isclose(used[1], self.center + side * offset)
+                            for used in self.occupied_spots)]
         return sorted(spots, key=lambda spot: abs(spot[1] - target[1]))
-
-    def _identify_at(self, position: np.ndarray) -> int:
-        positions = self.arm.data.xpos[self.arm.ids.block_bodies]
-        return int(np.argmin(np.linalg.norm(positions - position, axis=1)))
 
     def _stand_ins(self, target: np.ndarray) -> list[np.ndarray]:
         """Positions nearer the middle of the gap than `target`, nearest first, where the
