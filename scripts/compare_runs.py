@@ -1,6 +1,6 @@
 """Two or more training runs side by side at the same env steps, as a Markdown table.
 
-    .venv/bin/python scripts/compare_runs.py training/ppg_shared_s0 training/ppg_shared_ls20_s0
+    .venv/bin/python scripts/compare_runs.py training/ppg_shared_s0 training/trials/ppg_shared_ls20_s0
 
 One row every `--every` iterations (5, the default `eval_every`) and one for the last
 iteration that all runs have reached: the deterministic hard-case evaluation logged at that

@@ -1,9 +1,9 @@
 """The attention blueprint policy: object-centric extractor, policy head, value head.
 
 Extractor (the paper's): tokens (B, M, 14) -> lengths scaled by `length_scale` (1: the
-paper's metres) -> two-layer MLP embedding -> `n_attention`
-attention blocks (q, k, v linear, scaled dot-product attention over the valid tokens, output
-linear, residual, feed-forward) -> features (B, M, feature_dim).
+paper's metres) -> two-layer MLP embedding -> `n_attention` attention blocks (q, k, v
+linear, scaled dot-product attention over the valid tokens, output linear, residual,
+feed-forward) -> features (B, M, feature_dim).
 
 Policy head (the paper's): branch 1 turns each token into an object logit (cliffs and padding
 masked); branch 2 concatenates the features with branch 1's probabilities, pools them into one
