@@ -458,9 +458,9 @@ class Builder:
         `target` first."""
         z = self.scene.cliff_height + self.scene.block_length / 2
         offset = self.gap / 2 + CLIFF_SPOT_INSET
-        spots = [np.array([CLIFF_SPOT_X, self.center + side * offset, z]) for side in (-1.0, 1.0)
-                 if not any(np.isclose(used[1], self.center + side * offset)
-                            for used in self.occupied_spots)]
+        ys = [self.center - offset, self.center + offset]
+        spots = [np.array([CLIFF_SPOT_X, y, z]) for y in ys
+                 if not any(np.isclose(used[1], y) for used in self.occupied_spots)]
         return sorted(spots, key=lambda spot: abs(spot[1] - target[1]))
 
     def _stand_ins(self, target: np.ndarray) -> list[np.ndarray]:
