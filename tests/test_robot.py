@@ -9,6 +9,7 @@ from bridgecraft.blueprint import Instruction, load_blueprint, save_blueprint
 from bridgecraft.config import SceneConfig
 from bridgecraft.design import design
 from bridgecraft.robot.executor import (
+    ABUT_CLEARANCE,
     BRIDGE_CAMERA_SIZE,
     CLIFF_SPOT_INSET,
     STAND_IN_CLEARANCE,
@@ -187,3 +188,20 @@ def test_pillar_with_no_room_for_the_sideways_hand_is_carried_upright(monkeypatc
     settled = builder.arm.data.xpos[builder.arm.ids.block_bodies[builder.physical[0]]]
     assert abs(settled[1] - aim[1]) < 0.005 and abs(settled[2] - aim[2]) < 0.003
     assert placement.angle_error_deg < 3.0
+
+
+def test_crack_to_close_is_at_the_new_decks_own_end(monkeypatch):
+    # Deck tops seen by the bridge camera: a deck at y = 0 with a 3.5 mm crack to its left
+    # neighbour is slid left by the crack less ABUT_CLEARANCE, gripped at its seen centre.
+    builder = Builder(SCENE, 0.32)
+    monkeypatch.setattr(builder, "_go_home", lambda: None)
+    half = SCENE.block_length / 2
+    seen = [(-0.18, -0.06), (-0.0565, -0.0565 + 2 * half)]
+    monkeypatch.setattr(builder, "_deck_intervals", lambda tolerance: seen)
+    shift, grip_y = builder._crack_next_to(0.0)
+    assert shift == pytest.approx(-(0.0035 - ABUT_CLEARANCE))
+    assert grip_y == pytest.approx(-0.0565 + half)
+    # The last deck, at y = 0.12, lies flush against that one: the camera sees the two as one
+    # surface, whose left end (with the crack beyond it) is the other deck's, not this one's.
+    seen[1:] = [(-0.0565, 0.0585 + 2 * half)]
+    assert builder._crack_next_to(0.1185) is None

@@ -271,8 +271,13 @@ class Builder:
         if not own:
             return None
         start, end = own[0]
-        left = [start - e for _, e in intervals if 0 < start - e < ABUT_RANGE]
-        right = [s - end for s, _ in intervals if 0 < s - end < ABUT_RANGE]
+        # The seen surface may be this deck merged with a neighbour it touches: only an end
+        # near where this deck's own end should be is its end (a slide would otherwise move
+        # the neighbour, opening the joint that was shut).
+        own_start, own_end = (abs(start - (y - half)) < ABUT_RANGE,
+                              abs(end - (y + half)) < ABUT_RANGE)
+        left = [start - e for _, e in intervals if own_start and 0 < start - e < ABUT_RANGE]
+        right = [s - end for s, _ in intervals if own_end and 0 < s - end < ABUT_RANGE]
         if left and left[0] > CRACK_LIMIT:
             return -(left[0] - ABUT_CLEARANCE), start + half
         if right and right[0] > CRACK_LIMIT:
