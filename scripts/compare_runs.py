@@ -1,13 +1,15 @@
 """Two or more training runs side by side at the same env steps, as a Markdown table.
 
-    .venv/bin/python scripts/compare_runs.py training/ppg_shared_s0 training/trials/ppg_shared_ls20_s0
+    .venv/bin/python scripts/compare_runs.py training/ppg_shared_s0 \
+        training/ablation_ls20/ppg_shared_s0
 
 One row every `--every` iterations (5, the default `eval_every`) and one for the last
 iteration that all runs have reached: the deterministic hard-case evaluation logged at that
 iteration ("-" where the run did not evaluate there: runs from before the periodic evaluation,
 or an `--every` that is not a multiple of the run's `eval_every`), and the training columns
 averaged over the iterations since the previous row, so that one noisy iteration does not
-decide a comparison. The runs must log the same env steps per iteration.
+decide a comparison. Columns are labelled by the run paths given. The runs must log the
+same env steps per iteration.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ def table(runs: list[Path], every: int) -> str:
     if any(s != steps[0] for s in steps):
         raise SystemExit("the runs log different env steps per iteration; not comparable")
     marks = sorted(set(range(every - 1, length, every)) | {length - 1})
-    header = ["env steps"] + [f"{name} ({run.name})" for run in runs
+    header = ["env steps"] + [f"{name} ({run})" for run in runs
                               for name in ("eval hard",
                                            *(title for _, title in TRAINING_COLUMNS))]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]

@@ -192,13 +192,14 @@ def test_evaluation_summary_numbers():
                 "corrections": corrections, "removals": removals}
 
     records = [record(True, 5, 5), record(True, 7, 5, corrections=2), record(False, 7, 7),
-               record(True, 1, 1, removals=1), record(False, 3, None)]
+               record(True, 1, 1, removals=1), record(False, 3, None), record(True, 6, 7)]
     summary = summarise(records)
-    assert summary["success_rate"] == pytest.approx(3 / 5)
+    assert summary["success_rate"] == pytest.approx(4 / 6)
     assert summary["success_by_min_blocks"] == {
         "1": {"episodes": 1, "success_rate": 1.0}, "5": {"episodes": 2, "success_rate": 1.0},
-        "7": {"episodes": 1, "success_rate": 0.0}, "none": {"episodes": 1, "success_rate": 0.0}}
-    assert summary["mean_excess_blocks"] == pytest.approx(2 / 3)  # 0, 2, 0 over the solved
-    assert summary["minimal_material_rate"] == pytest.approx(2 / 3)
-    assert summary["correction_rate"] == pytest.approx(1 / 5)
-    assert summary["removal_rate"] == pytest.approx(1 / 5)
+        "7": {"episodes": 2, "success_rate": 0.5}, "none": {"episodes": 1, "success_rate": 0.0}}
+    assert summary["mean_excess_blocks"] == pytest.approx(1 / 4)  # 0, 2, 0, -1 over the solved
+    # At most the oracle's count is minimal: fewer (the last record) counts too.
+    assert summary["minimal_material_rate"] == pytest.approx(3 / 4)
+    assert summary["correction_rate"] == pytest.approx(1 / 6)
+    assert summary["removal_rate"] == pytest.approx(1 / 6)

@@ -68,12 +68,13 @@ def run_ablation(base: TrainConfig, out: Path, variants: list[str], seeds: list[
 
 
 def _run_figures(directory: Path, episodes: int) -> dict:
-    finished = (directory / MODEL).is_file()
-    path = directory / (MODEL if finished else CHECKPOINT)
+    path = directory / (MODEL if (directory / MODEL).is_file() else CHECKPOINT)
     payload = ckpt.load(path)
     policy, scene, task = ckpt.policy_and_tasks(payload, path)
     figures = evaluate(policy, scene, task, cases="hard", episodes=episodes)
     facts = ckpt.run_facts(payload)
+    # By its steps, not by the final model file: that one is not committed (models/ is).
+    finished = facts["env_steps"] >= facts["train_config"]["total_steps"]
     return {"run": directory.name, "finished": finished, "env_steps": facts["env_steps"],
             "budget": facts["train_config"]["total_steps"],
             "success_rate": figures["success_rate"],

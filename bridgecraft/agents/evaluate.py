@@ -3,7 +3,8 @@
 Every case runs the full horizon; an episode succeeds when a bridge stands at its last step.
 Metrics: success rate, also by bridge size (the oracle's minimum number of blocks for the
 gap); mean blocks in the valley at the end; over solved cases, the excess over the oracle's
-minimum for that gap, the share built with the minimum, and the flatness term R_flat; and the
+minimum for that gap, the share built with at most that many (the oracle's design is not
+always the minimum: the policy builds some with fewer), and the flatness term R_flat; and the
 two emergent behaviours the paper shows, as rates per episode:
 *corrections* (a block already standing in the valley is placed again somewhere else in the
 valley) and *removals* (a block in the valley is sent back to staging by a reset action).
@@ -74,7 +75,7 @@ def summarise(records: list[dict]) -> dict:
         "success_by_min_blocks": success_by_min_blocks(records),
         "mean_blocks_used": float(np.mean([r["blocks_used"] for r in records])),
         "mean_excess_blocks": float(np.mean(excess)) if excess else None,
-        "minimal_material_rate": float(np.mean([e == 0 for e in excess])) if excess else None,
+        "minimal_material_rate": float(np.mean([e <= 0 for e in excess])) if excess else None,
         "mean_flatness": float(np.mean([r["flatness"] for r in solved])) if solved else None,
         "mean_return": float(np.mean([r["return"] for r in records])),
         "correction_rate": float(np.mean([r["corrections"] > 0 for r in records])),
