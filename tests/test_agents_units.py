@@ -168,6 +168,20 @@ def test_curriculum_rules():
         CurriculumConfig(fixed=2.0)
 
 
+def test_curriculum_ceiling_from_the_training_config():
+    from bridgecraft.agents.train import make_curriculum
+    from bridgecraft.agents.train_config import TrainConfig
+
+    capped = make_curriculum(TrainConfig(curriculum_max=0.91))
+    capped.record([True] * 100)
+    for _ in range(20):
+        capped.update()
+    assert capped.p == pytest.approx(0.91)  # 9 % of the episodes stay uniform over all gaps
+    assert make_curriculum(TrainConfig()).config.maximum == 1.0
+    with pytest.raises(ValueError, match=r"curriculum_max must be in \[0.01, 1\], got 1.5"):
+        TrainConfig(curriculum_max=1.5)
+
+
 def test_length_scale_multiplies_positions_and_velocities_only():
     obs = env_obs(batch=2)
     obs[:, :, 6:9] = 0.01  # give the velocities something to scale

@@ -41,7 +41,7 @@ def make_policy(config: TrainConfig) -> BlueprintPolicy:
 
 def make_curriculum(config: TrainConfig) -> AdaptiveCurriculum:
     fixed = None if config.curriculum else NO_CURRICULUM_P
-    return AdaptiveCurriculum(CurriculumConfig(fixed=fixed))
+    return AdaptiveCurriculum(CurriculumConfig(maximum=config.curriculum_max, fixed=fixed))
 
 
 EPISODE_KEYS = ("success", "return", "length", "blocks_used", "final_construction",

@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Literal
 
+from bridgecraft.agents.curriculum import CurriculumConfig
 from bridgecraft.config import SceneConfig, TaskConfig, override
 from bridgecraft.env.tasks import EVAL_EPISODES
 
@@ -22,6 +23,10 @@ class TrainConfig:
     autoregressive: bool = False  # target bins conditioned on the chosen block
     length_scale: float = 1.0  # policy input lengths x this; 1: the paper's metres (PolicyConfig)
     curriculum: bool = True  # False: hard cases with fixed probability 0.91
+    # The highest hard-case probability the curriculum reaches. At 1.0 the last stretch of a
+    # run sees hard cases only and forgets the narrow gaps (docs/RESULTS.md); 0.91 is where
+    # the paper's +0.1 steps from 0.01 stop below 1, and its fixed-p ablation's value.
+    curriculum_max: float = 1.0
     total_steps: int = 20_000_000  # the paper's budget
     seed: int = 0
 
@@ -73,6 +78,9 @@ class TrainConfig:
                              f"{self.eval_every}, {self.eval_episodes}")
         if not self.length_scale > 0:
             raise ValueError(f"length_scale must be > 0, got {self.length_scale}")
+        lowest = CurriculumConfig.minimum
+        if not lowest <= self.curriculum_max <= 1:
+            raise ValueError(f"curriculum_max must be in [{lowest}, 1], got {self.curriculum_max}")
         if self.batch_size % self.n_minibatches:
             raise ValueError(f"num_envs * n_steps ({self.batch_size}) must be divisible by "
                              f"n_minibatches ({self.n_minibatches})")
