@@ -73,9 +73,8 @@ def _run_figures(directory: Path, episodes: int) -> dict:
     policy, scene, task = ckpt.policy_and_tasks(payload, path)
     figures = evaluate(policy, scene, task, cases="hard", episodes=episodes)
     facts = ckpt.run_facts(payload)
-    # By its steps, not by the final model file: that one is not committed (models/ is).
-    finished = facts["env_steps"] >= facts["train_config"]["total_steps"]
-    return {"run": directory.name, "finished": finished, "env_steps": facts["env_steps"],
+    return {"run": directory.name, "finished": ckpt.run_finished(facts),
+            "env_steps": facts["env_steps"],
             "budget": facts["train_config"]["total_steps"],
             "success_rate": figures["success_rate"],
             "mean_excess_blocks": figures["mean_excess_blocks"]}

@@ -77,6 +77,13 @@ def run_facts(payload: dict) -> dict:
     return {key: payload.get(key, info.get(key)) for key in RUN_FACTS}
 
 
+def run_finished(facts: dict) -> bool:
+    """Whether the run reached its budget, by its steps (a run's final model.pt is not
+    committed, so its absence does not mean the run is unfinished)."""
+    steps, budget = facts.get("env_steps"), (facts.get("train_config") or {}).get("total_steps")
+    return steps is not None and budget is not None and steps >= budget
+
+
 def _policy_from(payload: dict, path, num_y=None, num_z=None, num_angle=None):
     config = PolicyConfig(**payload["policy_config"])
     if config.object_dim != OBJECT_DIM:

@@ -41,7 +41,7 @@ def ship(run_dir: Path, models: Path, name: str) -> dict:
     figures = {cases: evaluate(shipped, scene, task, cases=cases, episodes=EVAL_EPISODES)
                for cases in ("hard", "all")}
     card = {"model": target.name, "source_run": str(run_dir), "source_file": source.name,
-            "finished": source.name == MODEL, **facts,
+            "finished": ckpt.run_finished(facts), **facts,
             "hardware": hardware(),  # trained and shipped on the same machine
             "evaluation": figures,
             "evaluate_command": f"bridgecraft evaluate --checkpoint {target} --cases hard "
