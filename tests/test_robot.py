@@ -12,12 +12,22 @@ from bridgecraft.robot.executor import (
     ABUT_CLEARANCE,
     BRIDGE_CAMERA_SIZE,
     CLIFF_SPOT_INSET,
+    HELD_END_FROM,
+    HELD_MIN_POINTS,
+    HELD_TOP_BAND,
+    LYING_ACROSS,
     STAND_IN_CLEARANCE,
     Builder,
     effective_targets,
 )
 from bridgecraft.robot.ik import ArmIK
-from bridgecraft.robot.perception import DepthCamera, detect_blocks, top_face_center
+from bridgecraft.robot.perception import (
+    DepthCamera,
+    detect_blocks,
+    held_top_height,
+    top_face,
+    top_face_center,
+)
 from bridgecraft.robot.planner import CollisionChecker, plan
 from bridgecraft.robot.scene import build_robot_scene, staging_region
 
@@ -72,6 +82,48 @@ def test_bridge_camera_finds_a_pillar_top(robot):
         seen = top_face_center(camera, data, SCENE.cliff_height, 0.004, np.array(pillar_xy),
                                radius=SCENE.block_thickness)
         assert np.linalg.norm(seen - pillar_xy) < 0.002
+
+
+def test_bridge_camera_sees_a_raised_upright_block(robot):
+    """What placing a pillar relies on: the top face of an upright block held above the
+    valley, seen where the hand's model of it (3 mm off in height here) says it is."""
+    model, ids = robot
+    data = mujoco.MjData(model)
+    data.qpos[ids.arm_qpos] = HOME
+    camera = DepthCamera(model, camera="bridge", size=BRIDGE_CAMERA_SIZE)
+    upright = np.empty(4)
+    mujoco.mju_mat2Quat(upright, np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]).ravel())
+    center = np.array([0.005, -0.03, SCENE.cliff_height + 0.02])
+    block = ids.block_qpos[1]
+    data.qpos[block:block + 7] = [*center, *upright]
+    mujoco.mj_forward(model, data)
+    top = center[2] + SCENE.block_length / 2
+    seen_xy, seen_height = top_face(camera, data, top + 0.003, HELD_TOP_BAND,
+                                    center[:2] + 0.003, radius=SCENE.block_thickness)
+    assert np.linalg.norm(seen_xy - center[:2]) < 0.002
+    assert abs(seen_height - top) < 0.001
+
+
+def test_staging_camera_sees_a_lifted_blocks_top_beyond_the_fingers(robot):
+    model, ids = robot
+    data = mujoco.MjData(model)
+    data.qpos[ids.arm_qpos] = HOME
+    camera = DepthCamera(model)
+    (low_x, low_y), (high_x, high_y) = staging_region(SCENE)
+    center = np.array([(low_x + high_x) / 2, (low_y + high_y) / 2, 0.15])
+    axis = np.array([np.cos(0.3), np.sin(0.3), 0.0])
+    lying = np.empty(4)
+    mujoco.mju_axisAngle2Quat(lying, np.array([0.0, 0, 1]), 0.3)
+    block = ids.block_qpos[0]
+    data.qpos[block:block + 7] = [*center, *lying]
+    mujoco.mj_forward(model, data)
+    top = center[2] + SCENE.block_thickness / 2
+    arguments = (SCENE.block_length, SCENE.block_depth, top - 0.004, HELD_TOP_BAND,
+                 HELD_END_FROM, HELD_MIN_POINTS)
+    seen = held_top_height(camera, data, center[:2], axis, *arguments)
+    assert seen is not None and abs(seen - top) < 0.001
+    # Nothing at that height elsewhere: no estimate rather than a wrong one.
+    assert held_top_height(camera, data, center[:2] + [0.0, 0.3], axis, *arguments) is None
 
 
 def test_ik_round_trip(robot):
@@ -205,3 +257,55 @@ def test_crack_to_close_is_at_the_new_decks_own_end(monkeypatch):
     # surface, whose left end (with the crack beyond it) is the other deck's, not this one's.
     seen[1:] = [(-0.0565, 0.0585 + 2 * half)]
     assert builder._crack_next_to(0.1185) is None
+
+
+def test_crack_is_pushed_shut_from_the_decks_free_end(monkeypatch):
+    """A T bridge's second deck put down 3 mm from the first, over the pillar they share: the
+    closed hand, lowered beside the deck's end over the cliff, pushes it against the first.
+    The blocks are set in place directly here; only the push is the arm's."""
+    gap = 0.22
+    builder = Builder(SCENE, gap)
+    data, ids = builder.arm.data, builder.arm.ids
+    half, deck_z = SCENE.block_length / 2, SCENE.cliff_height + SCENE.block_thickness / 2
+    upright, lying = np.empty(4), np.empty(4)
+    mujoco.mju_mat2Quat(upright, np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]).ravel())
+    mujoco.mju_mat2Quat(lying, LYING_ACROSS.astype(float).ravel())
+    crack = 0.003
+    poses = [(0.0, SCENE.block_length / 2, upright), (-half, deck_z, lying),
+             (half + crack, deck_z, lying)]
+    for block, (y, z, quat) in enumerate(poses):
+        address = ids.block_qpos[block]
+        data.qpos[address:address + 7] = [0.0, y, z, *quat]
+    mujoco.mj_forward(builder.arm.model, data)
+    builder.arm.wait(0.5)
+    first_before = data.xpos[ids.block_bodies[1], 1]
+
+    def no_slide(*args):
+        raise AssertionError("slid, not pushed")
+
+    monkeypatch.setattr(builder, "_slide", no_slide)
+    closed = builder.close_crack(np.array([0.0, half, deck_z]), angle=0.0)
+    assert closed == pytest.approx(crack - ABUT_CLEARANCE, abs=0.001)
+    first, second = data.xpos[ids.block_bodies[1:3], 1]
+    assert second - first - 2 * half < 0.0015  # the ray test tolerates cracks under 2 mm
+    assert abs(first - first_before) < 0.0005  # the first deck is not pushed along
+
+
+def test_last_cracks_are_pushed_from_the_shorter_sides_free_end(monkeypatch):
+    # Seen deck tops after the last placement: a 2.5 mm crack between one deck (left) and
+    # two that touch (right). The left deck is pushed right from its left end, once: the
+    # camera then sees one surface.
+    builder = Builder(SCENE, 0.32)
+    builder.physical = {0: 0, 1: 1, 2: 2}
+    monkeypatch.setattr(builder, "_go_home", lambda: None)
+    view = {"seen": [(-0.18, -0.0605), (-0.058, 0.18)]}
+    monkeypatch.setattr(builder, "_deck_intervals", lambda tolerance: view["seen"])
+    pushes = []
+
+    def push(far_end, shift, deck_z):
+        pushes.append((far_end, shift))
+        view["seen"] = [(-0.18, 0.18)]
+
+    monkeypatch.setattr(builder, "_push", push)
+    assert builder.close_last_cracks() == [pytest.approx(0.0025)]
+    assert pushes == [(-0.18, pytest.approx(0.0025 - ABUT_CLEARANCE))]

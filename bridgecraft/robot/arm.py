@@ -59,6 +59,9 @@ class Arm:
         self.seed = seed
         self.log = MotionLog()
         self.held: HeldBlock | None = None
+        # What the last offset removal added to the commanded pose: (position shift, rotation
+        # applied on the left), carried into a move that must not remove it again.
+        self.servo_offset = (np.zeros(3), np.eye(3))
         joints = self.ids.arm_joints
         limited = self.model.jnt_limited[joints].astype(bool)
         self.low = np.where(limited, self.model.jnt_range[joints, 0], -np.inf)
@@ -158,11 +161,18 @@ class Arm:
             raise MotionError(f"RRT-Connect found no path: {result.status}")
         self.follow(time_parametrise(result.path, self.model.opt.timestep))
 
-    def move_line(self, position: np.ndarray, rotation: np.ndarray) -> None:
+    def move_line(self, position: np.ndarray, rotation: np.ndarray,
+                  remove_offset: bool = True) -> None:
         """Straight line of the grasp frame to (position, rotation), IK at each waypoint.
 
         Used for the short approach and retreat moves where the fingers touch the block,
-        so it is not collision-checked against the block being grasped or placed."""
+        so it is not collision-checked against the block being grasped or placed. Without
+        `remove_offset` the command is moved by the last offset removal's correction and
+        no more: where the move ends pressing a block onto its supports, the remaining error
+        cannot go, and removing it would only press ever harder."""
+        if not remove_offset:
+            position = position + self.servo_offset[0]
+            rotation = self.servo_offset[1] @ rotation
         start_position, _ = self.grasp_pose()
         distance = float(np.linalg.norm(position - start_position))
         count = max(1, int(np.ceil(distance / LINE_STEP)))
@@ -178,13 +188,15 @@ class Arm:
         self.follow(time_parametrise(waypoints, self.model.opt.timestep,
                                      duration=max(MIN_LINE_SECONDS,
                                                   1.5 * distance / LINE_SPEED)))
-        self._remove_offset(position, rotation)
+        if remove_offset:
+            self._remove_offset(position, rotation)
 
     def _remove_offset(self, position: np.ndarray, rotation: np.ndarray) -> None:
         """Joint friction leaves the servoed arm millimetres (and, at the wrist, a degree or
         so) short of its target; read the encoders and move the command by the remaining
         error, in position and in orientation, until it is gone."""
         aim, aim_rotation = position.copy(), rotation.copy()
+        self.servo_offset = (np.zeros(3), np.eye(3))
         for _ in range(OFFSET_CORRECTIONS):
             actual, actual_rotation = self.grasp_pose()
             error = position - actual
@@ -200,3 +212,4 @@ class Arm:
                 return
             self.follow(time_parametrise([command, result.qpos], self.model.opt.timestep,
                                          duration=OFFSET_MOVE_SECONDS))
+            self.servo_offset = (aim - position, aim_rotation @ rotation.T)

@@ -10,8 +10,11 @@ path, and lowers it to the target along the grasp's approach axis. A pillar is t
 turned upright: the arm holds it sideways, approaching horizontally from the front, which
 the box's symmetries allow (`placement_grasps`). Where the sideways hand does not fit (near
 a cliff) the pillar is stood up further in and slid there, or, as a last resort, stood up on
-a cliff top, regrasped top-down and lowered in. The built scene is judged with the same
-ray-cast success test as the design simulator.
+a cliff top, regrasped top-down and lowered in. A deck is aimed to touch the decks already
+in place; a crack the bridge camera still sees is pushed shut by the closed hand against the
+deck's free end, and after the last block the cracks later placements opened are pushed
+shut too. The built scene is judged with the same ray-cast success test as the design
+simulator.
 """
 
 from __future__ import annotations
@@ -33,10 +36,12 @@ from bridgecraft.robot.perception import (
     DepthCamera,
     deck_intervals,
     detect_blocks,
+    held_top_height,
+    top_face,
     top_face_center,
 )
 from bridgecraft.robot.planner import HeldBlock
-from bridgecraft.robot.scene import rays_ignore_robot, staging_region
+from bridgecraft.robot.scene import ROBOT_GEOM_GROUP, rays_ignore_robot, staging_region
 from bridgecraft.sim import BridgeSim
 from bridgecraft.sim.skyline import Skyline, total_variation
 
@@ -48,6 +53,11 @@ LIFT_HEIGHT = 0.15  # m above the staging table after grasping
 RELEASE_PRESS = 0.002  # m below the resting pose the hand aims when letting go: the block
 # comes to rest on its supports (it slips a little up in the fingers), and their friction holds
 # it while the fingers open; let go in the air, the opening fingers drag it by millimetres
+SET_DOWN_HOVER = 0.001  # m: the held block is brought this far above its resting pose with
+# the servo offset removed, then pressed down carrying that correction and no more. Removing
+# the offset while pressing pushed the command ever deeper (the block stops on its supports):
+# the wound-up arm lurched by up to a centimetre when the fingers opened, dragging the block
+# (measured); pressed with no correction, the hand stopped short and the block dropped.
 SETTLE_AFTER_PLACE = 0.6  # s
 # Closing the joints: a deck whose end the blueprint puts within ABUT_RANGE of a deck that
 # the bridge camera sees is aimed to touch it, ABUT_CLEARANCE away, whatever the blueprint's
@@ -57,7 +67,15 @@ ABUT_RANGE = 0.012
 ABUT_CLEARANCE = 0.0005
 BRIDGE_CAMERA_SIZE = (960, 1280)  # ~0.9 mm per pixel on the deck
 CRACK_GAP_TOLERANCE = 0.0012  # m: wider gaps between seen points are cracks
-CRACK_LIMIT = 0.0012  # m: a deck is slid shut against its neighbour above this
+CRACK_LIMIT = 0.0012  # m: a deck is pushed (or slid) shut against its neighbour above this
+# A crack is pushed shut where the deck's far end is free: the closed hand is lowered beside
+# that end, its lowest point PUSH_TIP_ABOVE_BOTTOM above the deck's underside (clear of the
+# pillar top or cliff beside it), PUSH_CLEARANCE from the end face, and moved along y until
+# the deck touches its neighbour. The gap between hand and end face is measured by casting
+# rays from the seen end face at the arm's own geometry (its model at the read joint angles).
+# The far end is free if no deck is seen within PUSH_ROOM of it.
+# The hand comes down from APPROACH_DISTANCE above and PUSH_STANDOFF out from the end face.
+PUSH_TIP_ABOVE_BOTTOM, PUSH_CLEARANCE, PUSH_ROOM, PUSH_STANDOFF = 0.008, 0.003, 0.05, 0.05
 # How far a block is lifted to slide it (sliding a deck on its supports instead measured
 # worse over the benchmark's widths, docs/ROBOT.md).
 SLIDE_LIFT = 0.004
@@ -76,6 +94,10 @@ SLIDE_ATTEMPTS, SLIDE_TOLERANCE = 3, 0.002  # slides of a pillar, each measured 
 # at its upper end it swings in the fingers while carried: a 3 cm error, measured) and
 # lowered into the gap from above (`carry_upright`).
 CLIFF_SPOT_INSET, CLIFF_SPOT_X = 0.12, 0.05
+# The held block's top face is seen HELD_END_FROM or more from its centre along its length
+# (the fingers, about 3.4 cm either side, hide the rest) within HELD_TOP_BAND of where the
+# hand's model of it puts it; fewer than HELD_MIN_POINTS seen there leave the model as is.
+HELD_END_FROM, HELD_TOP_BAND, HELD_MIN_POINTS = 0.045, 0.012, 50
 TOP_BAND = 0.004  # m around a top face's height that counts as that face
 HOME_TOLERANCE = 0.01  # rad
 DECK_STRIP_HALF_WIDTH = 0.003  # m either side of the plane x = 0 where deck tops are measured
@@ -90,7 +112,7 @@ class Placement:
     target: list[float] | None = None  # (x, y, z) of the block centre the arm aimed at
     position_error_m: float | None = None  # settled block centre vs target
     angle_error_deg: float | None = None  # settled long axis vs target long axis
-    crack_closed_m: float = 0.0  # a crack to a neighbouring deck that was slid shut
+    crack_closed_m: float = 0.0  # a crack to a neighbouring deck that was pushed or slid shut
     planning_times_s: list[float] = field(default_factory=list)
 
 
@@ -104,6 +126,7 @@ class BuildReport:
     roughness_m: float
     sim_seconds: float
     wall_seconds: float
+    final_cracks_closed_m: list[float] = field(default_factory=list)  # `close_last_cracks`
     frames: list[np.ndarray] = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict:
@@ -119,6 +142,7 @@ def rotation_x(angle: float) -> np.ndarray:
 
 # The block's own frame has its long side along local x; at design angle 0 it lies across
 # the valley (along world y), so its design-frame rotation is Rx(angle) @ Rz(90 deg).
+BOX_CORNERS = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
 LYING_ACROSS = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])
 
 
@@ -247,8 +271,13 @@ class Builder:
 
     def close_crack(self, target: np.ndarray, angle: float) -> float:
         """After a flat deck is placed: if the bridge camera sees a crack wider than
-        CRACK_LIMIT between it and a deck it should touch, grasp it again where it lies and
-        slide it shut, once. Returns the distance slid (0 if there was no crack). A second
+        CRACK_LIMIT between it and a deck it should touch, push the deck shut from its far
+        end (`_push`) where that end is free, else grasp it again where it lies and slide
+        it shut; once. Returns the distance closed (0 if there was no crack).
+
+        Grasping a deck that rests on pillars moves it: the closing fingers shove it by up
+        to 3 mm, dragging the pillars and the neighbour on them, and it springs back by a
+        millimetre when let go (traced). A push touches only the deck's end face. A second
         slide does more harm than good: lifting a deck unloads the pillar it shares with its
         neighbour, which tips and drags the neighbour by a millimetre or so (measured)."""
         if not np.isclose(np.sin(np.radians(angle)), 0.0):
@@ -257,9 +286,106 @@ class Builder:
         if crack is None:
             return 0.0
         shift, deck_center = crack
-        self._slide(np.array([0.0, deck_center, target[2]]), np.array([0.0, shift]),
-                    SLIDE_LIFT)
+        far_end = deck_center + np.sign(shift) * -self.scene.block_length / 2
+        pushed = False
+        if self._far_end_is_free(far_end, -np.sign(shift)):
+            with contextlib.suppress(MotionError):
+                self._push(far_end, shift, target[2])
+                pushed = True
+        if not pushed:
+            self._slide(np.array([0.0, deck_center, target[2]]), np.array([0.0, shift]),
+                        SLIDE_LIFT)
         return abs(shift)
+
+    def _far_end_is_free(self, end: float, outwards: float) -> bool:
+        """No deck seen from just beyond the end at y = `end` to PUSH_ROOM beyond it (a
+        neighbour touching there makes one seen surface with the deck, which reaches in)."""
+        low, high = sorted((end + outwards * CRACK_LIMIT, end + outwards * PUSH_ROOM))
+        return not any(start < high and stop > low
+                       for start, stop in self._deck_intervals(CRACK_GAP_TOLERANCE))
+
+    def _push(self, far_end: float, shift: float, deck_z: float) -> None:
+        """Push the deck whose far end face is seen at y = `far_end` by `shift` along y,
+        with the closed hand against that face (PUSH_*)."""
+        arm, outwards = self.arm, -np.sign(shift)
+        arm.grip(True)  # a fist: nothing is held
+        try:
+            self._push_with_fist(far_end, shift, outwards, deck_z)
+        except MotionError:
+            self._go_home()
+            raise
+        finally:
+            arm.grip(False)
+
+    def _push_with_fist(self, far_end: float, shift: float, outwards: float,
+                        deck_z: float) -> None:
+        arm = self.arm
+        bottom = deck_z - self.scene.block_thickness / 2
+        last_error = None
+        for rotation in (square_top_down(), square_top_down() @ rotation_z(np.pi)):
+            low = self._hand_lowest_below_grasp(rotation)
+            hand_z = bottom + PUSH_TIP_ABOVE_BOTTOM + low
+            above = np.array([0.0, far_end + outwards * PUSH_STANDOFF,
+                              hand_z + APPROACH_DISTANCE])
+            try:
+                arm.move_to(arm.solve(above, rotation))
+                break
+            except MotionError as error:
+                last_error = error
+        else:
+            raise MotionError(f"cannot reach beside the deck end at y = {far_end:.3f}: "
+                              f"{last_error}")
+        # Where the face is from the hand now, then stand off PUSH_CLEARANCE from it.
+        gap = self._hand_gap(far_end, outwards, deck_z + APPROACH_DISTANCE)
+        start, _ = arm.grasp_pose()
+        start += [0.0, -outwards * (gap - PUSH_CLEARANCE), 0.0]
+        start[2] = hand_z
+        arm.move_line(start + [0, 0, APPROACH_DISTANCE], rotation)
+        arm.move_line(start, rotation)
+        gap = self._hand_gap(far_end, outwards, deck_z)
+        here, _ = arm.grasp_pose()
+        # The servo offset is carried, not removed: should the deck meet its neighbour
+        # early, removing it would push both on.
+        arm.move_line(here + [0.0, -outwards * gap + shift, 0.0], rotation,
+                      remove_offset=False)
+        here, _ = arm.grasp_pose()
+        arm.move_line(here + [0.0, outwards * PUSH_CLEARANCE, 0.0], rotation)
+        arm.move_line(here + [0.0, outwards * PUSH_CLEARANCE, APPROACH_DISTANCE], rotation)
+        arm.wait(SETTLE_AFTER_PLACE)
+
+    def _hand_lowest_below_grasp(self, rotation: np.ndarray) -> float:
+        """How far below the grasp point the closed fingers reach, held with `rotation`
+        (their geoms' bounding boxes, from the arm's own model)."""
+        model, data = self.arm.model, self.arm.data
+        mujoco.mj_kinematics(model, data)
+        position, _ = self.arm.grasp_pose()
+        lowest = position[2]
+        for geom in self.arm.ids.finger_geoms:
+            center, half = model.geom_aabb[geom, :3], model.geom_aabb[geom, 3:]
+            frame = data.geom_xmat[geom].reshape(3, 3)
+            corners = data.geom_xpos[geom] + (center + BOX_CORNERS * half) @ frame.T
+            lowest = min(lowest, float(corners[:, 2].min()))
+        return position[2] - lowest
+
+    def _hand_gap(self, end: float, outwards: float, z: float) -> float:
+        """Distance along y from the deck end face at y = `end` (around height `z`) to the
+        arm, by rays cast outwards at the arm's geoms only."""
+        model, data = self.arm.model, self.arm.data
+        mujoco.mj_kinematics(model, data)
+        groups = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
+        groups[ROBOT_GEOM_GROUP] = 1
+        half_x, half_z = self.scene.block_depth / 2, self.scene.block_thickness / 2
+        distances = []
+        for x, dz in itertools.product(np.linspace(-half_x, half_x, 5),
+                                       np.linspace(-half_z, half_z, 5)):
+            geom = np.array([-1], dtype=np.int32)
+            distance = mujoco.mj_ray(model, data, np.array([x, end, z + dz]),
+                                     np.array([0.0, outwards, 0.0]), groups, 1, -1, geom)
+            if distance >= 0:
+                distances.append(distance)
+        if not distances:
+            raise MotionError(f"the hand is not beside the deck end at y = {end:.3f}")
+        return min(distances)
 
     def _crack_next_to(self, y: float) -> tuple[float, float] | None:
         """(shift that closes it, the deck's seen centre) for a crack wider than CRACK_LIMIT
@@ -297,10 +423,16 @@ class Builder:
         arm.grip(True)
         arm.move_line(position + [0, 0, lift], rotation)
         arm.move_line(moved + [0, 0, lift], rotation)
-        arm.move_line(moved - [0, 0, RELEASE_PRESS], rotation)
+        self._set_down(moved - [0, 0, RELEASE_PRESS], rotation)
         arm.grip(False)
         arm.move_line(moved + [0, 0, APPROACH_DISTANCE], rotation)
         arm.wait(SETTLE_AFTER_PLACE)
+
+    def _set_down(self, release: np.ndarray, rotation: np.ndarray) -> None:
+        """Bring the held block to just above its resting pose, then press it down to
+        `release` (RELEASE_PRESS below that pose): SET_DOWN_HOVER."""
+        self.arm.move_line(release + [0, 0, RELEASE_PRESS + SET_DOWN_HOVER], rotation)
+        self.arm.move_line(release, rotation, remove_offset=False)
 
     def _go_home(self) -> None:
         if np.abs(self.arm.q - self.arm.home).max() > HOME_TOLERANCE:
@@ -333,7 +465,8 @@ class Builder:
                 continue
             block_rotation = np.stack([estimate.axis, np.cross([0, 0, 1.0], estimate.axis),
                                        [0, 0, 1.0]], axis=1)
-            in_hand = hand_rotation.T @ (estimate.center - hand_position)
+            in_hand = self._seen_depth_in_hand(
+                hand_rotation.T @ (estimate.center - hand_position), estimate.axis)
             in_hand[0] = 0.0
             arm.held = HeldBlock(physical, in_hand,
                                  squared_in_hand(hand_rotation.T @ block_rotation))
@@ -341,9 +474,44 @@ class Builder:
         raise MotionError(f"cannot grasp the block at {np.round(estimate.center, 3).tolist()}: "
                           f"{last_error}")
 
+    def _seen_depth_in_hand(self, in_hand: np.ndarray, axis: np.ndarray) -> np.ndarray:
+        """The block's offset in the hand lifted from the staging table, its depth in the
+        fingers (grasp z, vertical) corrected by the height of its top face that the
+        staging camera sees beyond the fingers. Closing the hand moves the block 1-3 mm
+        along the approach axis (five picks measured); placed sideways as a pillar, that
+        depth becomes an error in x, and a pillar sticking out beside the deck resting on it
+        is caught by the fingers that later grasp that deck (traced)."""
+        hand_position, hand_rotation = self.arm.grasp_pose()
+        center = hand_position + hand_rotation @ in_hand
+        thickness = self.scene.block_thickness
+        top = held_top_height(self.camera, self.arm.data, center[:2], axis,
+                              self.scene.block_length, self.scene.block_depth,
+                              center[2] + thickness / 2, HELD_TOP_BAND, HELD_END_FROM,
+                              HELD_MIN_POINTS)
+        if top is None:
+            return in_hand
+        center[2] = top - thickness / 2
+        return hand_rotation.T @ (center - hand_position)
+
+    def _see_upright_in_hand(self) -> None:
+        """Correct the model of where the upright block held sideways is in the hand from
+        its top face, seen by the bridge camera. Turned upright it moves in the fingers by
+        up to 5 mm along the approach (measured), which would be its error in x."""
+        arm = self.arm
+        hand_position, hand_rotation = arm.grasp_pose()
+        center = hand_position + hand_rotation @ arm.held.offset_position
+        half = self.scene.block_length / 2
+        seen = top_face(self.bridge_camera, arm.data, center[2] + half, HELD_TOP_BAND,
+                        center[:2], radius=self.scene.block_thickness)
+        if seen is None:
+            return
+        center = np.array([*seen[0], seen[1] - half])
+        arm.held.offset_position = hand_rotation.T @ (center - hand_position)
+
     def place(self, target_position: np.ndarray, target_rotation: np.ndarray) -> None:
         arm = self.arm
         grasp_in_block = arm.held.offset_rotation.T
+        upright = abs(target_rotation[2, 0]) > 0.5  # the block's length (its x) vertical
         last_error = None
         options = itertools.product(
             placement_grasps(target_rotation, grasp_in_block, self.square_section),
@@ -358,7 +526,12 @@ class Builder:
                 # The release pose must be reachable; it touches the structure by design.
                 arm.solve(release, rotation, seed=pre, check_collisions=False)
                 arm.move_to(pre)
-                arm.move_line(release, rotation)
+                if upright:
+                    self._see_upright_in_hand()
+                    release = (target_position - [0, 0, RELEASE_PRESS]
+                               - rotation @ arm.held.offset_position)
+                    arm.solve(release, rotation, seed=pre, check_collisions=False)
+                self._set_down(release, rotation)
                 arm.grip(False)
                 arm.held = None
             except MotionError as error:
@@ -490,10 +663,48 @@ class Builder:
         for index, (instruction, z, reset) in enumerate(
                 effective_targets(instructions, self.scene, self.gap, self.center)):
             placements.append(self._execute(index, instruction, z, reset))
+        final_cracks = self.close_last_cracks()
         # Out of the way of the judging rays; if no path home exists the arm stays put.
         with contextlib.suppress(MotionError):
             self.arm.move_to(self.arm.home)
-        return self._report(placements, time.perf_counter() - start)
+        report = self._report(placements, time.perf_counter() - start)
+        report.final_cracks_closed_m = final_cracks
+        return report
+
+    def close_last_cracks(self) -> list[float]:
+        """Push shut the cracks that placing later decks opened between earlier ones
+        (traced on the 0.32 m Π: placing and pushing the last deck opened the joint between
+        the first two by 2.3 mm), leftmost first, re-measuring after each push. Of the two
+        seen surfaces beside a crack, the shorter whose outer end is free is pushed.
+        Returns the widths closed; stops at the first move that fails."""
+        closed = []
+        for _ in range(len(self.physical)):
+            try:
+                self._go_home()  # out of the bridge camera's view
+            except MotionError:
+                break
+            intervals = self._deck_intervals(CRACK_GAP_TOLERANCE)
+            cracks = [(k, intervals[k + 1][0] - intervals[k][1])
+                      for k in range(len(intervals) - 1)]
+            cracks = [(k, width) for k, width in cracks if CRACK_LIMIT < width < ABUT_RANGE]
+            if not cracks:
+                break
+            k, width = cracks[0]
+            sides = [(intervals[k][1] - intervals[k][0], intervals[k][0], width - ABUT_CLEARANCE),
+                     (intervals[k + 1][1] - intervals[k + 1][0], intervals[k + 1][1],
+                      -(width - ABUT_CLEARANCE))]
+            free = [side for side in sorted(sides)
+                    if self._far_end_is_free(side[1], -np.sign(side[2]))]
+            if not free:
+                break
+            _, far_end, shift = free[0]
+            try:
+                self._push(far_end, shift,
+                           self.scene.cliff_height + self.scene.block_thickness / 2)
+            except MotionError:
+                break
+            closed.append(width)
+        return closed
 
     def _execute(self, index: int, instruction: Instruction, z: float, reset: bool) -> Placement:
         block = instruction.block

@@ -142,6 +142,14 @@ def top_face_center(camera: DepthCamera, data: mujoco.MjData, height: float, ban
                     near: np.ndarray, radius: float) -> np.ndarray | None:
     """(x, y) centre of the top face seen at `height` (within `band`) inside the disc of
     `radius` around `near` (x, y), or None when nothing is seen there."""
+    seen = top_face(camera, data, height, band, near, radius)
+    return None if seen is None else seen[0]
+
+
+def top_face(camera: DepthCamera, data: mujoco.MjData, height: float, band: float,
+             near: np.ndarray, radius: float) -> tuple[np.ndarray, float] | None:
+    """((x, y) centre, median height) of the top face seen within `band` of `height`
+    inside the disc of `radius` around `near` (x, y), or None when nothing is seen there."""
     _, depth = camera.capture(data)
     points = camera.points(data, depth).reshape(-1, 3)
     keep = ((np.abs(points[:, 2] - height) < band)
@@ -149,5 +157,23 @@ def top_face_center(camera: DepthCamera, data: mujoco.MjData, height: float, ban
     if not keep.any():
         return None
     low, high = points[keep, :2].min(axis=0), points[keep, :2].max(axis=0)
-    return (low + high) / 2
+    return (low + high) / 2, float(np.median(points[keep, 2]))
 
+
+def held_top_height(camera: DepthCamera, data: mujoco.MjData, center: np.ndarray,
+                    axis: np.ndarray, length: float, width: float,
+                    expected_top: float, band: float, end_from: float,
+                    min_points: int) -> float | None:
+    """Height of the top face of a block held from above, seen where it sticks out beyond
+    the fingers: between `end_from` and its end, along `axis`, either side of `center`
+    (x, y), within `band` of `expected_top`. None if fewer than `min_points` are seen."""
+    _, depth = camera.capture(data)
+    points = camera.points(data, depth).reshape(-1, 3)
+    offset = points[:, :2] - center
+    along = np.abs(offset @ axis[:2])
+    across = np.abs(offset @ np.array([-axis[1], axis[0]]))
+    keep = ((along > end_from) & (along < length / 2) & (across < width / 2)
+            & (np.abs(points[:, 2] - expected_top) < band))
+    if keep.sum() < min_points:
+        return None
+    return float(np.median(points[keep, 2]))
