@@ -96,6 +96,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="override any TrainConfig field, e.g. --set n_epochs=4")
     train.add_argument("--out", type=Path, required=True, help="run directory")
     train.add_argument("--resume", action="store_true", help="continue the run in --out")
+    train.add_argument("--branch-from", type=Path, metavar="SNAPSHOT",
+                       help="start --out from a run's snapshots/checkpoint_NNNN.pt, with that "
+                       "run's configuration changed by --config/--set")
     train.add_argument("--max-iterations", type=int, help="stop after this many iterations")
     train.add_argument("--no-progress", action="store_true")
 
@@ -302,10 +305,13 @@ def _save_design(outcome, stem: Path) -> str:
     return f"{image}, {video}"
 
 
-def _train_config(args):
+def _train_config(args, base: dict | None = None):
+    """Defaults (or `base`), then --config, then the flags, then --set."""
     from bridgecraft.agents.train_config import TrainConfig
 
-    values = TrainConfig.load(args.config).to_dict() if args.config else {}
+    values = dict(base or {})
+    if args.config:
+        values.update(TrainConfig.load(args.config).to_dict())
     flags = {"algo": args.algo, "arch": args.arch, "autoregressive": args.autoregressive,
              "curriculum": args.curriculum, "total_steps": args.total_steps,
              "workers": args.workers, "num_envs": args.num_envs, "seed": args.seed}
@@ -354,13 +360,19 @@ def _train(args) -> int:
     from bridgecraft.agents.train import train
 
     try:
-        config = None if args.resume else _train_config(args)
-        if args.resume and (args.config or args.set):
-            raise ValueError("--resume continues the saved configuration; drop --config/--set")
+        if args.resume and (args.config or args.set or args.branch_from):
+            raise ValueError("--resume continues the saved configuration; drop "
+                             "--config/--set/--branch-from")
+        base = None
+        if args.branch_from:
+            from bridgecraft.agents.checkpoint import load
+
+            base = load(args.branch_from)["train_config"]
+        config = None if args.resume else _train_config(args, base)
         if args.max_iterations is not None and args.max_iterations < 1:
             raise ValueError(f"--max-iterations must be >= 1, got {args.max_iterations}")
         summary = train(config, args.out, resume=args.resume, progress=not args.no_progress,
-                        max_iterations=args.max_iterations)
+                        max_iterations=args.max_iterations, branch_from=args.branch_from)
     except ValueError as error:
         raise BadInput(str(error)) from None
     print(json.dumps(summary))

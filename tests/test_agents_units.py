@@ -180,6 +180,9 @@ def test_curriculum_ceiling_from_the_training_config():
     assert make_curriculum(TrainConfig()).config.maximum == 1.0
     with pytest.raises(ValueError, match=r"curriculum_max must be in \[0.01, 1\], got 1.5"):
         TrainConfig(curriculum_max=1.5)
+    # A run branched with a lower ceiling from a state above it starts at the ceiling.
+    capped.load_state_dict({"p": 1.0, "recent": []})
+    assert capped.p == pytest.approx(0.91)
 
 
 def test_length_scale_multiplies_positions_and_velocities_only():

@@ -99,6 +99,30 @@ def test_resume_continues_exactly(tmp_path, algo, workers):
     assert a["curriculum"] == b["curriculum"]
 
 
+def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path):
+    config = TrainConfig(**{**TINY, "snapshot_every": 2})
+    straight, branched = tmp_path / "straight", tmp_path / "branched"
+    train(config, straight, progress=False, max_iterations=4)
+    snapshots = sorted(p.name for p in (straight / "snapshots").iterdir())
+    assert snapshots == ["checkpoint_0002.pt", "checkpoint_0004.pt"]
+    # The same configuration: the branch repeats the straight run's iterations 3 and 4.
+    train(config, branched, progress=False, max_iterations=4,
+          branch_from=straight / "snapshots" / "checkpoint_0002.pt")
+    assert progress_rows(branched) == progress_rows(straight)
+    a = torch.load(straight / "checkpoint.pt", weights_only=True)
+    b = torch.load(branched / "checkpoint.pt", weights_only=True)
+    for key in a["policy"]:
+        torch.testing.assert_close(a["policy"][key], b["policy"][key], rtol=0, atol=0)
+    # A lower curriculum ceiling is taken; the networks' shape is not allowed to change.
+    capped = TrainConfig(**{**TINY, "snapshot_every": 2, "curriculum_max": 0.5})
+    train(capped, tmp_path / "capped", progress=False, max_iterations=3,
+          branch_from=straight / "snapshots" / "checkpoint_0002.pt")
+    assert TrainConfig.load(tmp_path / "capped" / "config.json").curriculum_max == 0.5
+    with pytest.raises(ValueError, match="feature_dim: 64 -> 32"):
+        train(TrainConfig(**{**TINY, "feature_dim": 32}), tmp_path / "wider", progress=False,
+              max_iterations=3, branch_from=straight / "snapshots" / "checkpoint_0002.pt")
+
+
 def test_evaluation_during_training_changes_nothing_else(tmp_path):
     train(TrainConfig(**TINY), tmp_path / "with", progress=False, max_iterations=2)
     train(TrainConfig(**{**TINY, "eval_every": 0}), tmp_path / "without", progress=False,
@@ -206,6 +230,9 @@ def test_cli_train_evaluate_design_plot(tmp_path):
     (["train", "--algo", "a2c", "--out", "x"], "invalid choice: 'a2c'"),
     (["train", "--out", "/tmp/none-such-run", "--resume"], "no checkpoint.pt in"),
     (["train", "--out", "x", "--set", "n_epochs"], "--set expects FIELD=VALUE"),
+    (["train", "--out", "x", "--branch-from", "/none/checkpoint_0025.pt"],
+     "checkpoint /none/checkpoint_0025.pt does not exist"),
+    (["train", "--out", "x", "--resume", "--branch-from", "y.pt"], "drop --config/--set/"),
     (["ablation", "--out", "x", "--variants", "a2c"], "unknown variant(s) ['a2c']"),
     (["ablation", "--out", "/none/x", "--report-only"], "is not a directory of runs"),
     (["train", "--out", "x", "--set", "epochs=3"], "unknown training option(s) ['epochs']"),

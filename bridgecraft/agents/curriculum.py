@@ -65,5 +65,6 @@ class AdaptiveCurriculum:
         return {"p": self.p, "recent": list(self.recent)}
 
     def load_state_dict(self, state: dict) -> None:
-        self.p = float(state["p"])
+        # Within this curriculum's bounds: a branched run may have lowered the ceiling.
+        self.p = min(max(float(state["p"]), self.config.minimum), self.config.maximum)
         self.recent = deque((bool(s) for s in state["recent"]), maxlen=self.config.window)

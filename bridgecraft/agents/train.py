@@ -5,6 +5,10 @@ events under `tb/`, `checkpoint.pt` (the latest, every `checkpoint_every` iterat
 the end) and `model.pt` (the final policy alone). `resume=True` restores everything from
 `checkpoint.pt` — policy, optimisers, curriculum, RNGs and every environment's episode in
 progress — and continues as if never stopped; rows logged after that checkpoint are dropped.
+Every `snapshot_every` iterations the checkpoint is also kept under `snapshots/`; a new run
+started with `branch_from=` one of them takes its whole state and its progress rows up to
+there, and goes on with its own configuration (which keeps `BRANCH_FIXED`): a run that
+differs from another only after some iteration need not repeat the iterations before.
 Every `eval_every` iterations the policy is also evaluated deterministically on the fixed
 hard cases (`eval_*` columns); that touches no training state, so it changes nothing else.
 """
@@ -13,6 +17,7 @@ from __future__ import annotations
 
 import csv
 import os
+import shutil
 import time
 from pathlib import Path
 
@@ -29,6 +34,7 @@ from bridgecraft.agents.rollout import ParallelEnvs, collect, compute_gae
 from bridgecraft.agents.train_config import TrainConfig
 
 CHECKPOINT, MODEL, CONFIG, PROGRESS = "checkpoint.pt", "model.pt", "config.json", "progress.csv"
+SNAPSHOTS = "snapshots"
 
 
 def make_policy(config: TrainConfig) -> BlueprintPolicy:
@@ -100,9 +106,11 @@ class _Logger:
 
 
 def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
-          progress: bool = True, max_iterations: int | None = None) -> dict:
+          progress: bool = True, max_iterations: int | None = None,
+          branch_from: str | Path | None = None) -> dict:
     """Train until config.total_steps, or until `max_iterations` iterations in all. With
-    `resume`, `config` is ignored: the run continues with the configuration it was saved with."""
+    `resume`, `config` is ignored: the run continues with the configuration it was saved with.
+    With `branch_from` (a snapshot), a new run starts from that snapshot's state."""
     run_dir = Path(run_dir)
     if resume:
         if not (run_dir / CHECKPOINT).is_file():
@@ -113,8 +121,13 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
         if (run_dir / CHECKPOINT).exists():
             raise ValueError(f"{run_dir} already holds a run; pass --resume to continue it or "
                              f"choose another --out")
+        saved = None if branch_from is None else _branch_source(config, Path(branch_from))
         run_dir.mkdir(parents=True, exist_ok=True)
         config.save(run_dir / CONFIG)
+        if saved is not None:
+            source_progress = Path(branch_from).parent.parent / PROGRESS
+            if source_progress.is_file():  # rows after the snapshot are dropped below
+                shutil.copyfile(source_progress, run_dir / PROGRESS)
     torch.manual_seed(config.seed)
     policy = make_policy(config)
     algorithm = (PPG if config.algo == "ppg" else PPO)(config, policy)
@@ -125,7 +138,7 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
     iteration, env_steps, wall_clock = 0, 0, 0.0
     update_threads = os.cpu_count() or 1
     try:
-        if resume:
+        if saved is not None:
             policy.load_state_dict(saved["policy"])
             algorithm.load_state_dict(saved["algorithm"])
             curriculum.load_state_dict(saved["curriculum"])
@@ -137,7 +150,7 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
         else:
             obs = envs.reset(config.seed)
         envs.set_hard_case_prob(curriculum.p)
-        logger = _Logger(run_dir, iteration if resume else None)
+        logger = _Logger(run_dir, iteration if saved is not None else None)
         bar = _progress_bar(config.total_steps, env_steps, progress)
         while env_steps < config.total_steps and (max_iterations is None or
                                                   iteration < max_iterations):
@@ -172,9 +185,14 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
             bar.update(config.batch_size)
             bar.set_postfix(p=f"{p_used:.2f}", success=row["episode_success"],
                             hard=row["hard_success_rate"])
-            if iteration % config.checkpoint_every == 0 or last:
+            snapshot = config.snapshot_every and iteration % config.snapshot_every == 0
+            if iteration % config.checkpoint_every == 0 or last or snapshot:
                 _save_checkpoint(run_dir, config, policy, algorithm, curriculum, envs,
                                  iteration, env_steps, wall_clock)
+            if snapshot:
+                (run_dir / SNAPSHOTS).mkdir(exist_ok=True)
+                shutil.copyfile(run_dir / CHECKPOINT,
+                                run_dir / SNAPSHOTS / f"checkpoint_{iteration:04d}.pt")
         bar.close()
         logger.close()
         ckpt.save_model(policy, run_dir / MODEL, {"train_config": config.to_dict(),
@@ -185,6 +203,12 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
         envs.close()
     return {"iteration": iteration, "env_steps": env_steps, "wall_clock_s": wall_clock,
             "run_dir": str(run_dir)}
+
+
+def _branch_source(config: TrainConfig, snapshot: Path) -> dict:
+    saved = ckpt.load(snapshot)
+    config.check_branch_of(TrainConfig.from_dict(saved["train_config"]))
+    return saved
 
 
 def _evaluate_hard(policy: BlueprintPolicy, config: TrainConfig, threads: int) -> dict:

@@ -15,6 +15,11 @@ from bridgecraft.agents.curriculum import CurriculumConfig
 from bridgecraft.config import SceneConfig, TaskConfig, override
 from bridgecraft.env.tasks import EVAL_EPISODES
 
+# What a branched run may not change (`TrainConfig.check_branch_of`): the networks, the
+# algorithm's state and the environments' are restored as they were.
+BRANCH_FIXED = ("algo", "arch", "autoregressive", "feature_dim", "n_attention", "num_envs",
+                "n_steps", "length_scale", "seed", "scene", "task")
+
 
 @dataclass(frozen=True)
 class TrainConfig:
@@ -55,6 +60,9 @@ class TrainConfig:
     # Machinery.
     workers: int | None = None  # rollout processes; None: one per core
     checkpoint_every: int = 5  # iterations
+    # Every `snapshot_every` iterations the checkpoint is also kept as
+    # snapshots/checkpoint_NNNN.pt, to branch a run from (`train(branch_from=...)`); 0: never.
+    snapshot_every: int = 25
     # Deterministic evaluation on the fixed hard cases of `bridgecraft evaluate` (seed 0)
     # every `eval_every` iterations and at the end, for the learning curves; 0: never.
     eval_every: int = 5
@@ -73,6 +81,8 @@ class TrainConfig:
         for name in positive:
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.snapshot_every < 0:
+            raise ValueError(f"snapshot_every must be >= 0, got {self.snapshot_every}")
         if self.eval_every < 0 or self.eval_episodes < 1:
             raise ValueError(f"eval_every must be >= 0 and eval_episodes >= 1, got "
                              f"{self.eval_every}, {self.eval_episodes}")
@@ -89,6 +99,15 @@ class TrainConfig:
                              f"{self.gamma}, {self.gae_lambda}")
         self.scene_config()  # unknown or invalid overrides fail here, not mid-run
         self.task_config()
+
+    def check_branch_of(self, source: TrainConfig) -> None:
+        """A run branched from `source`'s snapshot takes its whole state, so the fields
+        that shape that state must stay as they were."""
+        changed = [f"{name}: {getattr(source, name)!r} -> {getattr(self, name)!r}"
+                   for name in BRANCH_FIXED if getattr(self, name) != getattr(source, name)]
+        if changed:
+            raise ValueError(f"a branch keeps {', '.join(BRANCH_FIXED)} of the run it branches "
+                             f"from; changed: {'; '.join(changed)}")
 
     @property
     def batch_size(self) -> int:
