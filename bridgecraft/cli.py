@@ -311,7 +311,10 @@ def _train_config(args, base: dict | None = None):
 
     values = dict(base or {})
     if args.config:
-        values.update(TrainConfig.load(args.config).to_dict())
+        # Only the fields the file names: over a branch's base, the rest stay the source's.
+        loaded = TrainConfig.load(args.config).to_dict()  # a clear error if it is bad
+        named = json.loads(args.config.read_text())
+        values.update({name: loaded[name] for name in named} if base else loaded)
     flags = {"algo": args.algo, "arch": args.arch, "autoregressive": args.autoregressive,
              "curriculum": args.curriculum, "total_steps": args.total_steps,
              "workers": args.workers, "num_envs": args.num_envs, "seed": args.seed}

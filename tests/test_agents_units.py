@@ -183,6 +183,9 @@ def test_curriculum_ceiling_from_the_training_config():
     # A run branched with a lower ceiling from a state above it starts at the ceiling.
     capped.load_state_dict({"p": 1.0, "recent": []})
     assert capped.p == pytest.approx(0.91)
+    fixed = make_curriculum(TrainConfig(curriculum=False))  # and a fixed p stays fixed
+    fixed.load_state_dict({"p": 0.31, "recent": []})
+    assert fixed.p == fixed.config.fixed
 
 
 def test_length_scale_multiplies_positions_and_velocities_only():

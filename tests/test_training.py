@@ -118,6 +118,9 @@ def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path):
     train(capped, tmp_path / "capped", progress=False, max_iterations=3,
           branch_from=straight / "snapshots" / "checkpoint_0002.pt")
     assert TrainConfig.load(tmp_path / "capped" / "config.json").curriculum_max == 0.5
+    with pytest.raises(ValueError, match="lr: 0.00025 -> 0.001"):  # restored with Adam's state
+        train(TrainConfig(**{**TINY, "lr": 1e-3}), tmp_path / "faster", progress=False,
+              max_iterations=3, branch_from=straight / "snapshots" / "checkpoint_0002.pt")
     with pytest.raises(ValueError, match="feature_dim: 64 -> 32"):
         train(TrainConfig(**{**TINY, "feature_dim": 32}), tmp_path / "wider", progress=False,
               max_iterations=3, branch_from=straight / "snapshots" / "checkpoint_0002.pt")
@@ -269,3 +272,15 @@ def test_cli_ablation_runs_every_variant_and_writes_the_table(tmp_path):
                     "--report-only")  # finished runs are not trained again
     assert again.returncode == 0, again.stderr
     assert "ppg_shared_no_cl" in again.stdout
+
+
+def test_a_branchs_config_file_changes_only_the_fields_it_names(tmp_path):
+    from bridgecraft.cli import _train_config, build_parser
+
+    (tmp_path / "change.json").write_text(json.dumps({"curriculum_max": 0.91}))
+    args = build_parser().parse_args(["train", "--out", "x", "--config",
+                                      str(tmp_path / "change.json")])
+    source = TrainConfig(total_steps=123, length_scale=20.0).to_dict()
+    branch = _train_config(args, base=source)
+    assert (branch.curriculum_max, branch.total_steps, branch.length_scale) == (0.91, 123, 20.0)
+    assert _train_config(args).total_steps == TrainConfig().total_steps  # a new run: defaults

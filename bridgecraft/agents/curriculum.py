@@ -65,6 +65,8 @@ class AdaptiveCurriculum:
         return {"p": self.p, "recent": list(self.recent)}
 
     def load_state_dict(self, state: dict) -> None:
-        # Within this curriculum's bounds: a branched run may have lowered the ceiling.
-        self.p = min(max(float(state["p"]), self.config.minimum), self.config.maximum)
+        # Within this curriculum's bounds, or its fixed p: a branched run may have lowered
+        # the ceiling or fixed p.
+        self.p = (self.config.fixed if self.config.fixed is not None else
+                  min(max(float(state["p"]), self.config.minimum), self.config.maximum))
         self.recent = deque((bool(s) for s in state["recent"]), maxlen=self.config.window)

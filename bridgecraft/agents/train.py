@@ -112,6 +112,10 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
     `resume`, `config` is ignored: the run continues with the configuration it was saved with.
     With `branch_from` (a snapshot), a new run starts from that snapshot's state."""
     run_dir = Path(run_dir)
+    if resume and branch_from is not None:
+        raise ValueError("resume continues a run; branch_from starts a new one: not both")
+    if not resume and config is None:
+        raise ValueError("a new run needs its configuration")
     if resume:
         if not (run_dir / CHECKPOINT).is_file():
             raise ValueError(f"--resume: no {CHECKPOINT} in {run_dir}")
@@ -125,9 +129,11 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
         run_dir.mkdir(parents=True, exist_ok=True)
         config.save(run_dir / CONFIG)
         if saved is not None:
-            source_progress = Path(branch_from).parent.parent / PROGRESS
-            if source_progress.is_file():  # rows after the snapshot are dropped below
-                shutil.copyfile(source_progress, run_dir / PROGRESS)
+            # A snapshot's run, or the run whose checkpoint.pt it is.
+            source = Path(branch_from).parent
+            source = source.parent if source.name == SNAPSHOTS else source
+            if (source / PROGRESS).is_file():  # rows after the snapshot are dropped below
+                shutil.copyfile(source / PROGRESS, run_dir / PROGRESS)
     torch.manual_seed(config.seed)
     policy = make_policy(config)
     algorithm = (PPG if config.algo == "ppg" else PPO)(config, policy)

@@ -17,8 +17,9 @@ from bridgecraft.env.tasks import EVAL_EPISODES
 
 # What a branched run may not change (`TrainConfig.check_branch_of`): the networks, the
 # algorithm's state and the environments' are restored as they were.
+# lr and adam_eps are restored with the optimisers' state, so they stay too.
 BRANCH_FIXED = ("algo", "arch", "autoregressive", "feature_dim", "n_attention", "num_envs",
-                "n_steps", "length_scale", "seed", "scene", "task")
+                "n_steps", "length_scale", "lr", "adam_eps", "seed", "scene", "task")
 
 
 @dataclass(frozen=True)

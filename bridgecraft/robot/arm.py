@@ -157,6 +157,7 @@ class Arm:
         result = plan(self.checker, self.q, goal, self.low, self.high,
                       seed=self.seed + len(self.log.planning_times))
         self.log.planning_times.append(result.planning_time)
+        self.servo_offset = (np.zeros(3), np.eye(3))  # a correction for where it was
         if result.path is None:
             raise MotionError(f"RRT-Connect found no path: {result.status}")
         self.follow(time_parametrise(result.path, self.model.opt.timestep))

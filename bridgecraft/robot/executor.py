@@ -288,7 +288,8 @@ class Builder:
         shift, deck_center = crack
         far_end = deck_center + np.sign(shift) * -self.scene.block_length / 2
         pushed = False
-        if self._far_end_is_free(far_end, -np.sign(shift)):
+        if self._far_end_is_free(far_end, -np.sign(shift),
+                                 self._deck_intervals(CRACK_GAP_TOLERANCE)):
             with contextlib.suppress(MotionError):
                 self._push(far_end, shift, target[2])
                 pushed = True
@@ -297,12 +298,14 @@ class Builder:
                         SLIDE_LIFT)
         return abs(shift)
 
-    def _far_end_is_free(self, end: float, outwards: float) -> bool:
-        """No deck seen from just beyond the end at y = `end` to PUSH_ROOM beyond it (a
-        neighbour touching there makes one seen surface with the deck, which reaches in)."""
+    @staticmethod
+    def _far_end_is_free(end: float, outwards: float,
+                         intervals: list[tuple[float, float]]) -> bool:
+        """No deck seen (`intervals`) from just beyond the end at y = `end` to PUSH_ROOM
+        beyond it (a neighbour touching there makes one seen surface with the deck, which
+        reaches in)."""
         low, high = sorted((end + outwards * CRACK_LIMIT, end + outwards * PUSH_ROOM))
-        return not any(start < high and stop > low
-                       for start, stop in self._deck_intervals(CRACK_GAP_TOLERANCE))
+        return not any(start < high and stop > low for start, stop in intervals)
 
     def _push(self, far_end: float, shift: float, deck_z: float) -> None:
         """Push the deck whose far end face is seen at y = `far_end` by `shift` along y,
@@ -322,8 +325,8 @@ class Builder:
         arm = self.arm
         bottom = deck_z - self.scene.block_thickness / 2
         last_error = None
+        low = self._hand_lowest_below_grasp()
         for rotation in (square_top_down(), square_top_down() @ rotation_z(np.pi)):
-            low = self._hand_lowest_below_grasp(rotation)
             hand_z = bottom + PUSH_TIP_ABOVE_BOTTOM + low
             above = np.array([0.0, far_end + outwards * PUSH_STANDOFF,
                               hand_z + APPROACH_DISTANCE])
@@ -348,14 +351,18 @@ class Builder:
         # early, removing it would push both on.
         arm.move_line(here + [0.0, -outwards * gap + shift, 0.0], rotation,
                       remove_offset=False)
-        here, _ = arm.grasp_pose()
-        arm.move_line(here + [0.0, outwards * PUSH_CLEARANCE, 0.0], rotation)
-        arm.move_line(here + [0.0, outwards * PUSH_CLEARANCE, APPROACH_DISTANCE], rotation)
+        # Pushed: a failed retreat must not make the caller slide the deck as well; the next
+        # planned move starts from here.
+        with contextlib.suppress(MotionError):
+            here, _ = arm.grasp_pose()
+            arm.move_line(here + [0.0, outwards * PUSH_CLEARANCE, 0.0], rotation)
+            arm.move_line(here + [0.0, outwards * PUSH_CLEARANCE, APPROACH_DISTANCE], rotation)
         arm.wait(SETTLE_AFTER_PLACE)
 
-    def _hand_lowest_below_grasp(self, rotation: np.ndarray) -> float:
-        """How far below the grasp point the closed fingers reach, held with `rotation`
-        (their geoms' bounding boxes, from the arm's own model)."""
+    def _hand_lowest_below_grasp(self) -> float:
+        """How far below the grasp point the fingers reach as they are now, the hand
+        pointing down as at home (their geoms' bounding boxes, from the arm's own model;
+        the same at any turn of the hand about the vertical)."""
         model, data = self.arm.model, self.arm.data
         mujoco.mj_kinematics(model, data)
         position, _ = self.arm.grasp_pose()
@@ -421,10 +428,12 @@ class Builder:
         arm.move_to(arm.solve(position + [0, 0, APPROACH_DISTANCE], rotation))
         arm.move_line(position, rotation)
         arm.grip(True)
-        arm.move_line(position + [0, 0, lift], rotation)
-        arm.move_line(moved + [0, 0, lift], rotation)
-        self._set_down(moved - [0, 0, RELEASE_PRESS], rotation)
-        arm.grip(False)
+        try:
+            arm.move_line(position + [0, 0, lift], rotation)
+            arm.move_line(moved + [0, 0, lift], rotation)
+            self._set_down(moved - [0, 0, RELEASE_PRESS], rotation)
+        finally:  # never carry on with the fingers closed on a block nobody holds
+            arm.grip(False)
         arm.move_line(moved + [0, 0, APPROACH_DISTANCE], rotation)
         arm.wait(SETTLE_AFTER_PLACE)
 
@@ -526,7 +535,7 @@ class Builder:
                 # The release pose must be reachable; it touches the structure by design.
                 arm.solve(release, rotation, seed=pre, check_collisions=False)
                 arm.move_to(pre)
-                if upright:
+                if upright and abs(approach[2]) < 0.5:  # held sideways, its top face clear
                     self._see_upright_in_hand()
                     release = (target_position - [0, 0, RELEASE_PRESS]
                                - rotation @ arm.held.offset_position)
@@ -676,7 +685,7 @@ class Builder:
         (traced on the 0.32 m Π: placing and pushing the last deck opened the joint between
         the first two by 2.3 mm), leftmost first, re-measuring after each push. Of the two
         seen surfaces beside a crack, the shorter whose outer end is free is pushed.
-        Returns the widths closed; stops at the first move that fails."""
+        Returns the widths of the cracks pushed; stops at the first move that fails."""
         closed = []
         for _ in range(len(self.physical)):
             try:
@@ -686,18 +695,16 @@ class Builder:
             intervals = self._deck_intervals(CRACK_GAP_TOLERANCE)
             cracks = [(k, intervals[k + 1][0] - intervals[k][1])
                       for k in range(len(intervals) - 1)]
-            cracks = [(k, width) for k, width in cracks if CRACK_LIMIT < width < ABUT_RANGE]
-            if not cracks:
+            choice = None
+            for k, width in cracks:
+                free = (self._free_sides(intervals, k, width)
+                        if CRACK_LIMIT < width < ABUT_RANGE else [])
+                if free:
+                    choice = width, free[0]
+                    break
+            if choice is None:
                 break
-            k, width = cracks[0]
-            sides = [(intervals[k][1] - intervals[k][0], intervals[k][0], width - ABUT_CLEARANCE),
-                     (intervals[k + 1][1] - intervals[k + 1][0], intervals[k + 1][1],
-                      -(width - ABUT_CLEARANCE))]
-            free = [side for side in sorted(sides)
-                    if self._far_end_is_free(side[1], -np.sign(side[2]))]
-            if not free:
-                break
-            _, far_end, shift = free[0]
+            width, (_, far_end, shift) = choice
             try:
                 self._push(far_end, shift,
                            self.scene.cliff_height + self.scene.block_thickness / 2)
@@ -705,6 +712,16 @@ class Builder:
                 break
             closed.append(width)
         return closed
+
+    def _free_sides(self, intervals: list[tuple[float, float]], k: int,
+                    width: float) -> list[tuple[float, float, float]]:
+        """(length, outer end, shift that closes the crack) of the seen surfaces either
+        side of the crack after intervals[k] whose outer end is free, shorter first."""
+        sides = [(intervals[k][1] - intervals[k][0], intervals[k][0], width - ABUT_CLEARANCE),
+                 (intervals[k + 1][1] - intervals[k + 1][0], intervals[k + 1][1],
+                  -(width - ABUT_CLEARANCE))]
+        return [side for side in sorted(sides)
+                if self._far_end_is_free(side[1], -np.sign(side[2]), intervals)]
 
     def _execute(self, index: int, instruction: Instruction, z: float, reset: bool) -> Placement:
         block = instruction.block
