@@ -15,8 +15,8 @@ from bridgecraft.config import SceneConfig
 from bridgecraft.env.tasks import EVAL_EPISODES
 
 DEMO_WIDTHS = (0.10, 0.22, 0.32)  # the paper's real-robot cliff distances
-# The demo's arm builds the policy's 10 cm bridge: the one width the arm has built in every
-# benchmark run (the T and the Pi were built in 7 and 6 of 9 runs, docs/ROBOT.md).
+# The demo's arm builds the policy's 10 cm bridge: the quickest of the three to build (the
+# policy's 0.32 m design leans and the arm does not build it, docs/RESULTS.md).
 DEMO_BUILD_WIDTH = 0.10
 BUILD_VIDEO_STRIDE, BUILD_VIDEO_FPS = 3, 10  # frames are captured every 0.1 s of sim time
 EXIT_BAD_INPUT = 2

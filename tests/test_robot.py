@@ -1,6 +1,8 @@
 """Robot layer: perception error, IK round trips, planning around an obstacle, an
 end-to-end build of the 10 cm bridge, and bad blueprints."""
 
+import copy
+
 import mujoco
 import numpy as np
 import pytest
@@ -28,7 +30,7 @@ from bridgecraft.robot.perception import (
     top_face,
     top_face_center,
 )
-from bridgecraft.robot.planner import CollisionChecker, plan
+from bridgecraft.robot.planner import CollisionChecker, HeldBlock, plan
 from bridgecraft.robot.scene import build_robot_scene, staging_region
 
 SCENE = SceneConfig()
@@ -146,6 +148,60 @@ def test_ik_round_trip(robot):
     assert solved >= 8
 
 
+def test_collision_bits_keep_exactly_the_forbidden_contacts(robot):
+    """The checker lets MuJoCo find only robot-to-world contacts; over random arm poses, with
+    no block held, then one, then another, then none again, it must judge as the rule stated
+    on all contacts does: forbidden is a contact with the robot or held block on one side
+    only. The reference prunes nothing (every body's margin 1 m, every body's bits set), so
+    the checker's own pruning by body margins and bits is under test too."""
+    model, ids = robot
+    checker = CollisionChecker(model, ids)
+    reference = copy.copy(model)  # the scene's own collision bits
+    reference.geom_margin[:] = checker.model.geom_margin
+    reference.body_margin[:] = 1.0
+    reference.body_contype[:] = reference.body_conaffinity[:] = -1
+    robot_geoms = np.isin(reference.geom_bodyid, ids.robot_bodies)
+    ik = ArmIK(model, ids)
+    rng = np.random.default_rng(0)
+    scratch, data = mujoco.MjData(model), mujoco.MjData(reference)
+    verdicts = []
+    holds = [None, HeldBlock(2, np.array([0.0, 0.0, -0.03]), np.eye(3)),
+             HeldBlock(4, np.array([0.0, 0.02, -0.03]), np.eye(3)), None]
+    for holding in holds:
+        checker.sync(scratch, holding)
+        moving = robot_geoms.copy()
+        if holding is not None:
+            moving[ids.block_geoms[holding.block]] = True
+        for _ in range(1500):
+            q = rng.uniform(np.where(np.isfinite(ik.low), ik.low, -np.pi),
+                            np.where(np.isfinite(ik.high), ik.high, np.pi))
+            valid = checker.valid(q)
+            data.qpos[:] = checker.data.qpos  # the arm and the held block as it placed them
+            mujoco.mj_kinematics(reference, data)
+            mujoco.mj_collision(reference, data)
+            pairs = data.contact.geom[:data.ncon]
+            forbidden = bool(np.any(moving[pairs[:, 0]] != moving[pairs[:, 1]]))
+            assert valid == (not forbidden), (holding, q)
+            verdicts.append(valid)
+    assert 0.1 < np.mean(verdicts) < 0.9, np.mean(verdicts)  # both verdicts exercised
+
+
+def test_a_free_straight_move_is_planned_as_the_segment(robot):
+    model, ids = robot
+    checker = CollisionChecker(model, ids)
+    ik = ArmIK(model, ids)
+    down = np.stack([[0, 1.0, 0], [1.0, 0, 0], [0, 0, -1.0]], axis=1)
+    start = ik.solve(np.array([0.35, -0.1, 0.25]), down, HOME).qpos
+    goal = ik.solve(np.array([0.35, 0.1, 0.25]), down, HOME).qpos
+    data = mujoco.MjData(model)
+    data.qpos[ids.arm_qpos] = start
+    checker.sync(data, None)
+    result = plan(checker, start, goal, ik.low, ik.high, seed=0)
+    assert len(result.path) == 2
+    np.testing.assert_array_equal(result.path[0], start)
+    np.testing.assert_array_equal(result.path[1], goal)
+
+
 def test_planner_goes_around_an_obstacle(robot):
     model, ids = robot
     checker = CollisionChecker(model, ids)
@@ -164,6 +220,7 @@ def test_planner_goes_around_an_obstacle(robot):
     assert not all(checker.valid(q) for q in straight)  # the obstacle is really in the way
     result = plan(checker, start, goal, ik.low, ik.high, seed=0)
     assert result.path is not None, result.status
+    assert len(result.path) > 2  # not the straight segment through the obstacle
     dense = []
     for a, b in zip(result.path[:-1], result.path[1:]):
         dense += [a + (b - a) * k / 40 for k in range(41)]

@@ -118,6 +118,13 @@ def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path):
     train(capped, tmp_path / "capped", progress=False, max_iterations=3,
           branch_from=straight / "snapshots" / "checkpoint_0002.pt")
     assert TrainConfig.load(tmp_path / "capped" / "config.json").curriculum_max == 0.5
+    history = json.loads((tmp_path / "capped" / "branched_from.json").read_text())
+    assert (history["iteration"], history["train_config"]["curriculum_max"]) == (2, 1.0)
+    # A branch of that branch keeps the whole history.
+    train(capped, tmp_path / "again", progress=False, max_iterations=4,
+          branch_from=tmp_path / "capped" / "checkpoint.pt")
+    history = json.loads((tmp_path / "again" / "branched_from.json").read_text())
+    assert (history["iteration"], history["branched_from"]["iteration"]) == (3, 2)
     with pytest.raises(ValueError, match="lr: 0.00025 -> 0.001"):  # restored with Adam's state
         train(TrainConfig(**{**TINY, "lr": 1e-3}), tmp_path / "faster", progress=False,
               max_iterations=3, branch_from=straight / "snapshots" / "checkpoint_0002.pt")

@@ -3,9 +3,10 @@
     .venv/bin/python -m bridgecraft.agents.ship RUN_DIR [--name ppg_shared] [--models models]
 
 The model file holds the policy alone (loadable with weights_only=True). The JSON holds the
-training configuration, the env steps and wall-clock it took, the hardware, and the
-deterministic evaluation on the 100 hard cases and on 100 cases of the whole task space,
-measured here on the exported file.
+training configuration; the env steps and wall-clock it took (for a branched run, counted
+from the start of the run it branched from, whose configuration is under `branched_from`);
+the hardware; and the deterministic evaluation on the 100 hard cases and on 100 cases of the
+whole task space, measured here on the exported file.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import torch
 from bridgecraft.agents import checkpoint as ckpt
 from bridgecraft.agents.checkpoint import load_policy_and_tasks
 from bridgecraft.agents.evaluate import evaluate
-from bridgecraft.agents.train import CHECKPOINT, MODEL
+from bridgecraft.agents.train import BRANCH, CHECKPOINT, MODEL
 from bridgecraft.env.tasks import EVAL_EPISODES
 
 
@@ -40,8 +41,10 @@ def ship(run_dir: Path, models: Path, name: str) -> dict:
     shipped, scene, task = load_policy_and_tasks(target)  # evaluate what is shipped
     figures = {cases: evaluate(shipped, scene, task, cases=cases, episodes=EVAL_EPISODES)
                for cases in ("hard", "all")}
+    branch = run_dir / BRANCH
+    history = ({"branched_from": json.loads(branch.read_text())} if branch.is_file() else {})
     card = {"model": target.name, "source_run": str(run_dir), "source_file": source.name,
-            "finished": ckpt.run_finished(facts), **facts,
+            "finished": ckpt.run_finished(facts), **facts, **history,
             "hardware": hardware(),  # trained and shipped on the same machine
             "evaluation": figures,
             "evaluate_command": f"bridgecraft evaluate --checkpoint {target} --cases hard "

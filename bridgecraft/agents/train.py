@@ -16,6 +16,7 @@ hard cases (`eval_*` columns); that touches no training state, so it changes not
 from __future__ import annotations
 
 import csv
+import json
 import os
 import shutil
 import time
@@ -35,6 +36,7 @@ from bridgecraft.agents.train_config import TrainConfig
 
 CHECKPOINT, MODEL, CONFIG, PROGRESS = "checkpoint.pt", "model.pt", "config.json", "progress.csv"
 SNAPSHOTS = "snapshots"
+BRANCH = "branched_from.json"  # where a branched run came from, with that run's config
 
 
 def make_policy(config: TrainConfig) -> BlueprintPolicy:
@@ -128,10 +130,10 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
         saved = None if branch_from is None else _branch_source(config, Path(branch_from))
         run_dir.mkdir(parents=True, exist_ok=True)
         config.save(run_dir / CONFIG)
+        (run_dir / BRANCH).unlink(missing_ok=True)  # left by an attempt that never saved
         if saved is not None:
-            # A snapshot's run, or the run whose checkpoint.pt it is.
-            source = Path(branch_from).parent
-            source = source.parent if source.name == SNAPSHOTS else source
+            write_branch_record(run_dir, Path(branch_from), saved)
+            source = _run_of(Path(branch_from))
             if (source / PROGRESS).is_file():  # rows after the snapshot are dropped below
                 shutil.copyfile(source / PROGRESS, run_dir / PROGRESS)
     torch.manual_seed(config.seed)
@@ -209,6 +211,24 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
         envs.close()
     return {"iteration": iteration, "env_steps": env_steps, "wall_clock_s": wall_clock,
             "run_dir": str(run_dir)}
+
+
+def write_branch_record(run_dir: Path, snapshot: Path, saved: dict) -> None:
+    """The branch's history: its steps up to the snapshot ran under the source's
+    configuration (and, where the source was a branch too, under its source's before)."""
+    record = {"snapshot": str(snapshot), "iteration": saved["iteration"],
+              "env_steps": saved["env_steps"], "wall_clock_s": saved["wall_clock_s"],
+              "train_config": saved["train_config"]}
+    source = _run_of(snapshot) / BRANCH
+    if source.is_file():
+        record["branched_from"] = json.loads(source.read_text())
+    (run_dir / BRANCH).write_text(json.dumps(record, indent=2) + "\n")
+
+
+def _run_of(snapshot: Path) -> Path:
+    """The run directory of a snapshot, or of the run whose checkpoint.pt it is."""
+    source = snapshot.parent
+    return source.parent if source.name == SNAPSHOTS else source
 
 
 def _branch_source(config: TrainConfig, snapshot: Path) -> dict:

@@ -1,13 +1,21 @@
-"""The structure a blueprint leaves standing, as one instruction per block, bottom-up.
+"""The structure a blueprint leaves standing, as one instruction per block, in an order
+in which it can be built.
 
 A learned policy's blueprint is a full episode: it places blocks, moves some of them again
 and sends some back to staging. What it designed is the structure standing at the end. This
 replays the blueprint in the design simulator and returns, for every block left in the
-valley, an instruction that puts it where it came to rest, layer by layer from the bottom
-(layers of half a block's thickness, by the height of a block's lowest point) and left to
-right within a layer, so that every block's supports are placed before it and the decks of
-a layer are laid in order. A settled angle within ANGLE_SNAP of the action grid is snapped
-onto it (a pillar at 89.98 degrees is a pillar).
+valley, an instruction that puts it where it came to rest. A settled angle within
+ANGLE_SNAP of the action grid is snapped onto it (a pillar at 89.98 degrees is a pillar).
+
+The order is checked in the design simulator: each block, put at its resting pose onto the
+blocks before it, must stay there (and leave them where they are) within ORDER_TOLERANCE and
+ORDER_ANGLE_TOLERANCE.
+At every step the first such block is taken in the layered order: layer by layer from the
+bottom (layers of half a block's thickness, by the height of a block's lowest point) and
+left to right within a layer, so that the decks of a layer are laid in order. The layered
+order alone is not enough for a leaning block: its lowest point can be below the deck it
+leans on. Where no remaining block stays, the next in the layered order is taken, and the
+structure cannot be built one block at a time without a temporary support.
 """
 
 from __future__ import annotations
@@ -21,6 +29,8 @@ from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.sim import BridgeSim
 
 ANGLE_SNAP = 1.0  # degrees
+ORDER_TOLERANCE = 0.003  # m a block may settle by when placed onto those before it
+ORDER_ANGLE_TOLERANCE = 2.0  # degrees it may turn by then
 
 
 def angle_about_x(quaternion: np.ndarray) -> float:
@@ -53,4 +63,41 @@ def final_structure(instructions: list[Instruction], scene: SceneConfig, gap: fl
         layer = round((z - half_height) / layer_height)
         standing.append((layer, y, Instruction(int(block), y, z, angle)))
     standing.sort(key=lambda item: item[:2])
-    return [instruction for _, _, instruction in standing]
+    return _buildable_order([instruction for _, _, instruction in standing],
+                            BridgeSim(scene, gap=gap, center=center))
+
+
+def _buildable_order(layered: list[Instruction], sim: BridgeSim) -> list[Instruction]:
+    """`layered` reordered so that each block, placed onto those before it, stays put and
+    leaves them where they were (each step judged on its own: a fallback block that did not
+    stay does not fail the steps after it)."""
+    order, left = [], list(layered)
+    while left:
+        before, poses_before = sim.get_state(), sim.block_poses()
+        for candidate in left:
+            sim.set_state(before)
+            sim.place(candidate.block, candidate.y, candidate.z, candidate.angle)
+            if _stays(sim, candidate, order, poses_before):
+                break
+        else:  # none stays: keep the layered order
+            candidate = left[0]
+            sim.set_state(before)
+            sim.place(candidate.block, candidate.y, candidate.z, candidate.angle)
+        order.append(candidate)
+        left.remove(candidate)
+    return order
+
+
+def _stays(sim: BridgeSim, placed: Instruction, earlier: list[Instruction],
+           poses_before: np.ndarray) -> bool:
+    """Whether `placed` rests at its pose and the `earlier` blocks did not move."""
+    poses = sim.block_poses()
+
+    def moved(block: int, y: float, z: float, angle: float) -> bool:
+        turned = abs((angle_about_x(poses[block, 3:]) - angle + 90.0) % 180.0 - 90.0)
+        return (math.hypot(poses[block, 1] - y, poses[block, 2] - z) > ORDER_TOLERANCE
+                or turned > ORDER_ANGLE_TOLERANCE)
+
+    return not (moved(placed.block, placed.y, placed.z, placed.angle)
+                or any(moved(i.block, *poses_before[i.block, 1:3],
+                             angle_about_x(poses_before[i.block, 3:])) for i in earlier))

@@ -2,10 +2,13 @@
 
 The checker works on a copy of the model (with a safety margin on the robot's geoms) and a
 scratch MjData: a joint configuration is valid when no geom of the arm, the hand or the held
-block comes closer than the margin to the table, a cliff or another block. A held block is
-attached to the grasp frame at the offset measured when it was grasped. Paths are shortcut
-and smoothed by OMPL's simplifier, then timed at a bounded joint speed with smooth starts and
-stops (`time_parametrise`).
+block comes closer than the margin to the table, a cliff or another block. Its copy's
+collision bits let MuJoCo find only those contacts (not the arm's with itself, nor the
+blocks' with what they rest on), so a configuration is valid when there are none. A held
+block is attached to the grasp frame at the offset measured when it was grasped. A path
+whose straight segment from start to goal is free becomes that segment; any other is
+shortcut and smoothed by OMPL's simplifier. Paths are timed at a bounded joint speed with
+smooth starts and stops (`time_parametrise`).
 """
 
 from __future__ import annotations
@@ -25,6 +28,11 @@ PLANNING_TIME = 2.0  # s per RRT-Connect query before giving up
 CHECK_RESOLUTION = 0.002  # fraction of the joint-space extent between collision checks
 MAX_JOINT_SPEED = 0.4  # rad/s for the fastest joint along a path
 CONTINUOUS_SPAN = np.pi  # continuous joints may move this far beyond the endpoints
+# Collision bits in the checker's model: MuJoCo collides two geoms when one's contype
+# shares a bit with the other's conaffinity, so a moving geom (robot, held block) meets
+# only still ones, and neither kind meets its own.
+MOVING_BITS = (1, 2)  # (contype, conaffinity)
+STILL_BITS = (2, 1)
 
 
 @dataclass
@@ -36,22 +44,49 @@ class HeldBlock:
 
 class CollisionChecker:
     def __init__(self, model: mujoco.MjModel, ids: RobotIds):
+        if model.npair:
+            raise ValueError("the checker filters contacts by collision bits, which explicit "
+                             f"contact pairs bypass; the model has {model.npair}")
         self.ids = ids
         self.model = copy.copy(model)
         robot_geoms = np.isin(self.model.geom_bodyid, ids.robot_bodies)
         self.model.geom_margin[robot_geoms] = SAFETY_MARGIN
         self.model.geom_margin[ids.block_geoms] = SAFETY_MARGIN / 2
+        # The compiled per-body margin bounds the midphase's search: it must cover the
+        # margins set here, or a geom within its margin of a multi-geom body goes unseen.
+        reach = self.model.geom_margin + self.model.geom_gap
+        for body in range(self.model.nbody):
+            in_body = self.model.geom_bodyid == body
+            self.model.body_margin[body] = reach[in_body].max() if in_body.any() else 0.0
+        self.colliding = (self.model.geom_contype | self.model.geom_conaffinity) != 0
+        self._set_bits(robot_geoms, MOVING_BITS)
+        self._set_bits(~robot_geoms, STILL_BITS)
         self.data = mujoco.MjData(self.model)
-        self.robot_geom = robot_geoms
-        self.block_of_geom = np.full(self.model.ngeom, -1)
-        self.block_of_geom[ids.block_geoms] = np.arange(len(ids.block_geoms))
         self.held: HeldBlock | None = None
         self.checks = 0
+
+    def _set_bits(self, geoms: np.ndarray, bits: tuple[int, int]) -> None:
+        geoms = geoms & self.colliding  # geoms that collide with nothing stay so
+        model = self.model
+        model.geom_contype[geoms], model.geom_conaffinity[geoms] = bits
+        # The compiled per-body bits (the union of its geoms') prune body pairs first.
+        for body in np.unique(model.geom_bodyid[geoms]):
+            in_body = model.geom_bodyid == body
+            model.body_contype[body] = np.bitwise_or.reduce(model.geom_contype[in_body])
+            model.body_conaffinity[body] = np.bitwise_or.reduce(model.geom_conaffinity[in_body])
 
     def sync(self, data: mujoco.MjData, held: HeldBlock | None) -> None:
         """Take the blocks' and fingers' poses from the simulation; set the held block."""
         self.data.qpos[:] = data.qpos
         self.held = held
+        block_geoms = self.ids.block_geoms
+        moving = np.zeros(self.model.ngeom, bool)
+        if held is not None:
+            moving[block_geoms[held.block]] = True
+        still = np.zeros(self.model.ngeom, bool)
+        still[block_geoms] = True
+        self._set_bits(still & ~moving, STILL_BITS)
+        self._set_bits(moving, MOVING_BITS)
 
     def valid(self, q: np.ndarray) -> bool:
         self.checks += 1
@@ -67,14 +102,7 @@ class CollisionChecker:
             data.qpos[adr + 3:adr + 7] = quat
         mujoco.mj_kinematics(self.model, data)
         mujoco.mj_collision(self.model, data)
-        held_block = -2 if self.held is None else self.held.block  # -2: matches no geom
-        pairs = data.contact.geom[:data.ncon]  # (n, 2) geom ids, vectorised: this is hot
-        robot = self.robot_geom[pairs]
-        held = self.block_of_geom[pairs] == held_block
-        allowed = ((robot[:, 0] & robot[:, 1])  # within the robot
-                   | (robot[:, 0] & held[:, 1]) | (robot[:, 1] & held[:, 0]))  # hand on block
-        involved = robot.any(axis=1) | held.any(axis=1)
-        return not bool(np.any(involved & ~allowed))
+        return data.ncon == 0  # the collision bits leave only forbidden contacts
 
 
 @dataclass
@@ -126,7 +154,12 @@ def plan(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray,
     if not problem.hasExactSolution():
         return PlanResult(None, time.perf_counter() - begin, f"no path ({status})")
     path = problem.getSolutionPath()
-    og.PathSimplifier(info).simplifyMax(path)
+    if info.checkMotion(start_state, goal_state):
+        # Where the straight segment is free, the simplifier's shortcuts end on it anyway
+        # (for every move of the paper builds), at several times the collision checks.
+        path = og.PathGeometric(info, start_state, goal_state)
+    else:
+        og.PathSimplifier(info).simplifyMax(path)
     waypoints = [np.array([path.getState(k)[i] for i in range(dim)])
                  for k in range(path.getStateCount())]
     return PlanResult(waypoints, time.perf_counter() - begin, "ok")
