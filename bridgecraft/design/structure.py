@@ -9,13 +9,13 @@ ANGLE_SNAP of the action grid is snapped onto it (a pillar at 89.98 degrees is a
 
 The order is checked in the design simulator: each block, put at its resting pose onto the
 blocks before it, must stay there (and leave them where they are) within ORDER_TOLERANCE and
-ORDER_ANGLE_TOLERANCE.
-At every step the first such block is taken in the layered order: layer by layer from the
-bottom (layers of half a block's thickness, by the height of a block's lowest point) and
-left to right within a layer, so that the decks of a layer are laid in order. The layered
-order alone is not enough for a leaning block: its lowest point can be below the deck it
-leans on. Where no remaining block stays, the next in the layered order is taken, and the
-structure cannot be built one block at a time without a temporary support.
+ORDER_ANGLE_TOLERANCE. At every step the first such block is taken in the layered order:
+layer by layer from the bottom (layers of half a block's thickness, by the height of a
+block's lowest point) and left to right within a layer, so that the decks of a layer are
+laid in order. The layered order alone is not enough for a leaning block: its lowest point
+can be below the deck it leans on. Where no remaining block stays, the next in the layered
+order is taken, and the structure cannot be built one block at a time without a temporary
+support.
 """
 
 from __future__ import annotations

@@ -155,8 +155,8 @@ def plan(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray,
         return PlanResult(None, time.perf_counter() - begin, f"no path ({status})")
     path = problem.getSolutionPath()
     if info.checkMotion(start_state, goal_state):
-        # Where the straight segment is free, the simplifier's shortcuts end on it anyway
-        # (for every move of the paper builds), at several times the collision checks.
+        # Where the straight segment is free, the simplifier's shortcuts ended on it anyway
+        # (on every such move of the paper builds), at several times the collision checks.
         path = og.PathGeometric(info, start_state, goal_state)
     else:
         og.PathSimplifier(info).simplifyMax(path)
