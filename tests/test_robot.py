@@ -299,21 +299,19 @@ def test_pillar_with_no_room_for_the_sideways_hand_is_carried_upright(monkeypatc
     assert placement.angle_error_deg < 3.0
 
 
-def test_crack_to_close_is_at_the_new_decks_own_end(monkeypatch):
+def test_crack_to_close_is_at_the_new_decks_own_end():
     # Deck tops seen by the bridge camera: a deck at y = 0 with a 3.5 mm crack to its left
     # neighbour is slid left by the crack less ABUT_CLEARANCE, gripped at its seen centre.
     builder = Builder(SCENE, 0.32)
-    monkeypatch.setattr(builder, "_go_home", lambda: None)
     half = SCENE.block_length / 2
     seen = [(-0.18, -0.06), (-0.0565, -0.0565 + 2 * half)]
-    monkeypatch.setattr(builder, "_deck_intervals", lambda tolerance: seen)
-    shift, grip_y = builder._crack_next_to(0.0)
+    shift, grip_y = builder._crack_next_to(0.0, seen)
     assert shift == pytest.approx(-(0.0035 - ABUT_CLEARANCE))
     assert grip_y == pytest.approx(-0.0565 + half)
     # The last deck, at y = 0.12, lies flush against that one: the camera sees the two as one
     # surface, whose left end (with the crack beyond it) is the other deck's, not this one's.
     seen[1:] = [(-0.0565, 0.0585 + 2 * half)]
-    assert builder._crack_next_to(0.1185) is None
+    assert builder._crack_next_to(0.1185, seen) is None
 
 
 def test_crack_is_pushed_shut_from_the_decks_free_end(monkeypatch):

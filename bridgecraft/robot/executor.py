@@ -282,14 +282,15 @@ class Builder:
         neighbour, which tips and drags the neighbour by a millimetre or so (measured)."""
         if not np.isclose(np.sin(np.radians(angle)), 0.0):
             return 0.0
-        crack = self._crack_next_to(target[1])
+        self._go_home()  # out of the bridge camera's view
+        intervals = self._deck_intervals(CRACK_GAP_TOLERANCE)
+        crack = self._crack_next_to(target[1], intervals)
         if crack is None:
             return 0.0
         shift, deck_center = crack
         far_end = deck_center + np.sign(shift) * -self.scene.block_length / 2
         pushed = False
-        if self._far_end_is_free(far_end, -np.sign(shift),
-                                 self._deck_intervals(CRACK_GAP_TOLERANCE)):
+        if self._far_end_is_free(far_end, -np.sign(shift), intervals):
             with contextlib.suppress(MotionError):
                 self._push(far_end, shift, target[2])
                 pushed = True
@@ -325,9 +326,8 @@ class Builder:
         arm = self.arm
         bottom = deck_z - self.scene.block_thickness / 2
         last_error = None
-        low = self._hand_lowest_below_grasp()
+        hand_z = bottom + PUSH_TIP_ABOVE_BOTTOM + self._hand_lowest_below_grasp()
         for rotation in (square_top_down(), square_top_down() @ rotation_z(np.pi)):
-            hand_z = bottom + PUSH_TIP_ABOVE_BOTTOM + low
             above = np.array([0.0, far_end + outwards * PUSH_STANDOFF,
                               hand_z + APPROACH_DISTANCE])
             try:
@@ -394,12 +394,12 @@ class Builder:
             raise MotionError(f"the hand is not beside the deck end at y = {end:.3f}")
         return min(distances)
 
-    def _crack_next_to(self, y: float) -> tuple[float, float] | None:
+    def _crack_next_to(self, y: float,
+                       intervals: list[tuple[float, float]]) -> tuple[float, float] | None:
         """(shift that closes it, the deck's seen centre) for a crack wider than CRACK_LIMIT
-        between the deck around `y` and a neighbour within ABUT_RANGE, else None."""
+        between the deck around `y` and a neighbour within ABUT_RANGE, both among the seen
+        deck `intervals`, else None."""
         half = self.scene.block_length / 2
-        self._go_home()  # out of the bridge camera's view
-        intervals = self._deck_intervals(CRACK_GAP_TOLERANCE)
         own = [iv for iv in intervals if iv[0] - half / 2 <= y <= iv[1] + half / 2]
         if not own:
             return None
@@ -525,10 +525,12 @@ class Builder:
         options = itertools.product(
             placement_grasps(target_rotation, grasp_in_block, self.square_section),
             PLACE_APPROACHES)
+        def release_pose(rotation: np.ndarray) -> np.ndarray:  # grasp frame, not block centre
+            return target_position - [0, 0, RELEASE_PRESS] - rotation @ arm.held.offset_position
+
         for rotation, distance in options:
             approach = rotation[:, 2]
-            release = (target_position - [0, 0, RELEASE_PRESS]
-                       - rotation @ arm.held.offset_position)  # grasp frame, not block centre
+            release = release_pose(rotation)
             pre_position = release - approach * distance + [0, 0, PRE_PLACE_RISE]
             try:
                 pre = arm.solve(pre_position, rotation)
@@ -537,8 +539,7 @@ class Builder:
                 arm.move_to(pre)
                 if upright and abs(approach[2]) < 0.5:  # held sideways, its top face clear
                     self._see_upright_in_hand()
-                    release = (target_position - [0, 0, RELEASE_PRESS]
-                               - rotation @ arm.held.offset_position)
+                    release = release_pose(rotation)
                     arm.solve(release, rotation, seed=pre, check_collisions=False)
                 self._set_down(release, rotation)
                 arm.grip(False)
