@@ -114,7 +114,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "variants over seeds at one budget, write the table")
     ablation.add_argument("--out", type=Path, required=True, help="directory of the runs")
     ablation.add_argument("--total-steps", type=int, default=5_000_000,
-                          help="env steps per run (default 5e6, the shipped model's budget)")
+                          help="env steps per run (default 5e6, the budget of the shipped model's "
+                               "first stage)")
     ablation.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ablation.add_argument("--variants", nargs="+", default=None,
                           help="default: all five, PPG shared first")

@@ -18,9 +18,13 @@ from bridgecraft.robot.executor import (
     HELD_MIN_POINTS,
     HELD_TOP_BAND,
     LYING_ACROSS,
+    PLACE_APPROACHES,
     STAND_IN_CLEARANCE,
     Builder,
     effective_targets,
+    placement_grasps,
+    pre_place_moves,
+    rotation_x,
 )
 from bridgecraft.robot.ik import ArmIK
 from bridgecraft.robot.perception import (
@@ -364,3 +368,63 @@ def test_last_cracks_are_pushed_from_the_shorter_sides_free_end(monkeypatch):
     monkeypatch.setattr(builder, "_push", push)
     assert builder.close_last_cracks() == [pytest.approx(0.0025)]
     assert pushes == [(-0.18, pytest.approx(0.0025 - ABUT_CLEARANCE))]
+
+
+def test_a_leaning_blocks_top_is_no_deck_to_push(monkeypatch):
+    # Seen at the deck height after the last placement of the policy's 0.353 m design: a
+    # deck whose left end a leaning block hides, that leaning block's top crossing the
+    # height over 1.5 cm, and a deck 4 mm right of it. Taken for a deck, the short stretch
+    # was pushed as the shorter side's free end, and the bridge fell.
+    builder = Builder(SCENE, 0.353)
+    builder.physical = {0: 0, 1: 1, 2: 2}
+    monkeypatch.setattr(builder, "_go_home", lambda: None)
+    seen = [(-0.136, -0.049), (0.061, 0.0766), (0.0806, 0.200)]
+    monkeypatch.setattr(builder, "_top_intervals", lambda height, tolerance: seen)
+    assert builder._deck_intervals(0.001) == [seen[0], seen[2]]
+    monkeypatch.setattr(builder, "_push", lambda *args: pytest.fail(f"pushed {args}"))
+    assert builder.close_last_cracks() == []
+
+
+def test_leaning_block_is_grasped_square_to_its_upper_face():
+    # Held from the front, a block leaning 45 degrees has a finger under it, where it rests
+    # on its support; held square to its upper face, the hand is tilted, and backing out
+    # along that tilt is out of reach near a cliff, so it may also come straight down.
+    in_hand = LYING_ACROSS.T  # the top-down pick's grasp in the block's frame
+    leaning = rotation_x(np.radians(45.0)) @ LYING_ACROSS
+    best = placement_grasps(leaning, in_hand, square_section=True)[0]
+    upper_face_normal = leaning @ np.array([0.0, 0.0, 1.0])
+    assert best[:, 2] == pytest.approx(-upper_face_normal)
+    straight_down = [distance for direction, distance, _ in pre_place_moves(best[:, 2])
+                     if np.allclose(direction, [0, 0, -1.0])]
+    assert straight_down == list(PLACE_APPROACHES)
+    pillar = rotation_x(np.radians(90.0)) @ LYING_ACROSS
+    sideways = placement_grasps(pillar, in_hand, square_section=True)[0][:, 2]
+    flat = placement_grasps(LYING_ACROSS, in_hand, square_section=True)[0][:, 2]
+    assert sideways == pytest.approx([-1.0, 0.0, 0.0]) and flat == pytest.approx([0, 0, -1.0])
+    for approach in (sideways, flat):  # backed out along their own axis only
+        assert all(np.allclose(direction, approach)
+                   for direction, _, _ in pre_place_moves(approach))
+
+
+def test_places_a_block_leaning_off_the_cliff():
+    # From the policy's 0.32 m design: a block at 45 degrees, its lower end on the left
+    # cliff top, its underside on the end of a deck that a pillar holds up. The supports
+    # are put in place directly; the arm places the leaning block.
+    gap = 0.32
+    builder = Builder(SCENE, gap)
+    arm = builder.arm
+    supports = [(-0.07157, 0.05982, 90.0), (-0.07070, 0.14459, 0.0)]
+    for physical, (y, z, angle) in zip((SCENE.num_blocks - 1, SCENE.num_blocks - 2), supports):
+        adr = arm.ids.block_qpos[physical]
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, (rotation_x(np.radians(angle)) @ LYING_ACROSS).ravel())
+        arm.data.qpos[adr:adr + 7] = [0.0, y, z, *quat]
+        arm.data.qvel[arm.ids.block_dofs[physical]:arm.ids.block_dofs[physical] + 6] = 0
+    mujoco.mj_forward(arm.model, arm.data)
+    arm.wait(0.5)
+    placement = builder._execute(0, Instruction(0, -0.15530, 0.18010, 45.0), 0.18010, False)
+    assert placement.status == "placed", placement.status
+    # Its angle follows where its lower end comes down on the cliff top: a 1 mm shift there
+    # turns it by about 1 degree (3.7 degrees measured here, 1.3 in the whole build). Held
+    # from the front it slid off by 12 mm and 12 degrees, or fell.
+    assert placement.position_error_m < 0.005 and placement.angle_error_deg < 5.0

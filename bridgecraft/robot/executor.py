@@ -47,6 +47,13 @@ from bridgecraft.sim.skyline import Skyline, total_variation
 
 APPROACH_DISTANCE = 0.10  # m of straight-line approach and retreat along the grasp axis
 PLACE_APPROACHES = (APPROACH_DISTANCE, 0.05)  # m, tried in turn: a low sideways reach is shorter
+# A grasp never approaches from below, nor along y (into a cliff) unless it comes down at
+# least STEEP_APPROACH below the horizontal, onto the block.
+STEEP_APPROACH = np.radians(40.0)
+# A hand is tilted when its approach axis is between these cosines of straight down. Only a
+# tilted hand may also come straight down to its release pose (`pre_place_moves`), not a
+# sideways one (a pillar held from the front) nor one that already points down.
+TILTED_HAND_COSINES = (0.5, np.cos(np.radians(1.0)))
 PRE_PLACE_RISE = 0.02  # m: the pre-place pose is also this much higher (a sideways approach
 # would otherwise start with the block skimming the table)
 LIFT_HEIGHT = 0.15  # m above the staging table after grasping
@@ -98,10 +105,16 @@ CLIFF_SPOT_INSET, CLIFF_SPOT_X = 0.12, 0.05
 # (the fingers, about 3.4 cm either side, hide the rest) within HELD_TOP_BAND of where the
 # hand's model of it puts it; fewer than HELD_MIN_POINTS seen there leave the model as is.
 HELD_END_FROM, HELD_TOP_BAND, HELD_MIN_POINTS = 0.045, 0.012, 50
+PILLAR_COSINE = np.cos(np.radians(5.0))  # a block within 5 degrees of vertical is a pillar
 TOP_BAND = 0.004  # m around a top face's height that counts as that face
 HOME_TOLERANCE = 0.01  # rad
 DECK_STRIP_HALF_WIDTH = 0.003  # m either side of the plane x = 0 where deck tops are measured
 DECK_GAP_TOLERANCE = 0.003  # m: nearer points belong to one surface (over 3 pixels)
+# A seen stretch of deck top shorter than this fraction of a block is not a deck (a leaning
+# block crossing the deck height). Taken for a deck, the policy's 0.353 m design had its
+# leaning block pushed as a deck's free end after the last block, and the bridge fell
+# (traced); a deck whose end a leaning block hides is still seen over 8-9 cm there.
+DECK_SEEN_FRACTION = 0.5
 
 
 @dataclass
@@ -166,16 +179,32 @@ def placement_grasps(target_rotation: np.ndarray, grasp_in_block: np.ndarray,
                      square_section: bool) -> list[np.ndarray]:
     """Grasp rotations that put the held block at `target_rotation`, best first: approach
     from above, else horizontally from the front (+x side, where the valley is open), never
-    from below or along y (into a cliff)."""
+    from below or along y (into a cliff) unless coming down by at least STEEP_APPROACH. A
+    block leaning by 45 degrees is approached square to its upper face: held from the front
+    instead, a finger would lie under it, where it rests on its support (traced)."""
     candidates = []
     for symmetry in box_symmetries(square_section):
         grasp = target_rotation @ symmetry @ grasp_in_block
         approach = grasp[:, 2]
-        if approach[2] > 0.1 or abs(approach[1]) > 0.5:
+        along_y = abs(approach[1]) > 0.5 and -approach[2] < np.sin(STEEP_APPROACH)
+        if approach[2] > 0.1 or along_y:
             continue
         candidates.append((-approach[2] * 2 - approach[0], grasp))
     candidates.sort(key=lambda item: -item[0])
     return [grasp for _, grasp in candidates]
+
+
+def pre_place_moves(approach: np.ndarray) -> list[tuple[np.ndarray, float, float]]:
+    """(direction, distance, rise): the pre-place pose is `distance` back along `direction`
+    from the release pose and `rise` higher. In the order tried: back along the grasp's
+    approach axis by each of PLACE_APPROACHES (PRE_PLACE_RISE higher), then, for a tilted
+    hand, straight above by each of them. Backing out along a tilted axis puts the wrist
+    further out still: for a block leaning 45 degrees off the left cliff that is out of the
+    arm's reach, while the release pose is not (traced on the policy's 0.32 m design)."""
+    moves = [(approach, distance, PRE_PLACE_RISE) for distance in PLACE_APPROACHES]
+    if TILTED_HAND_COSINES[0] < -approach[2] < TILTED_HAND_COSINES[1]:
+        moves += [(np.array([0.0, 0.0, -1.0]), distance, 0.0) for distance in PLACE_APPROACHES]
+    return moves
 
 
 def rotation_z(angle: float) -> np.ndarray:
@@ -239,8 +268,13 @@ class Builder:
         return detect_blocks(self.camera, self.arm.data, *self.region)
 
     def _deck_intervals(self, gap_tolerance: float) -> list[tuple[float, float]]:
+        """The stretches of y where the bridge camera sees a top face at the deck height,
+        those at least DECK_SEEN_FRACTION of a block long: a leaning block's top crosses
+        that height over a centimetre or two, and it is no deck to close a joint with."""
         deck_top = self.scene.cliff_height + self.scene.block_thickness
-        return self._top_intervals(deck_top, gap_tolerance)
+        shortest = DECK_SEEN_FRACTION * self.scene.block_length
+        return [(start, end) for start, end in self._top_intervals(deck_top, gap_tolerance)
+                if end - start >= shortest]
 
     def _top_intervals(self, height: float, gap_tolerance: float) -> list[tuple[float, float]]:
         # Only top faces at `height` (end faces seen obliquely would fill the cracks in), and
@@ -520,18 +554,23 @@ class Builder:
     def place(self, target_position: np.ndarray, target_rotation: np.ndarray) -> None:
         arm = self.arm
         grasp_in_block = arm.held.offset_rotation.T
-        upright = abs(target_rotation[2, 0]) > 0.5  # the block's length (its x) vertical
+        # A pillar: the block's length (its x) vertical. Only a pillar's top face is its end
+        # face, which `_see_upright_in_hand` measures; read on a leaning block it found
+        # another surface and moved the hand's model of the block by 2.6 cm (traced on the
+        # policy's 0.32 m design, a 45 degree block).
+        upright = abs(target_rotation[2, 0]) > PILLAR_COSINE
         last_error = None
-        options = itertools.product(
-            placement_grasps(target_rotation, grasp_in_block, self.square_section),
-            PLACE_APPROACHES)
+        options = [(rotation, move)
+                   for rotation in placement_grasps(target_rotation, grasp_in_block,
+                                                    self.square_section)
+                   for move in pre_place_moves(rotation[:, 2])]
         def release_pose(rotation: np.ndarray) -> np.ndarray:  # grasp frame, not block centre
             return target_position - [0, 0, RELEASE_PRESS] - rotation @ arm.held.offset_position
 
-        for rotation, distance in options:
+        for rotation, (direction, distance, rise) in options:
             approach = rotation[:, 2]
             release = release_pose(rotation)
-            pre_position = release - approach * distance + [0, 0, PRE_PLACE_RISE]
+            pre_position = release - direction * distance + [0, 0, rise]
             try:
                 pre = arm.solve(pre_position, rotation)
                 # The release pose must be reachable; it touches the structure by design.
