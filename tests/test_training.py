@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from bridgecraft.agents.ablation import VARIANTS, schedule
+from bridgecraft.agents.ablation import VARIANTS, format_table, schedule, table_row
 from bridgecraft.agents.checkpoint import load_policy, save_model
 from bridgecraft.agents.evaluate import evaluate
 from bridgecraft.agents.rollout import ParallelEnvs, collect
@@ -258,6 +258,21 @@ def test_cli_bad_training_input(args, message):
 def test_ablation_schedule_puts_ppg_shared_seeds_first():
     order = schedule(["a", "b", "c"], [0, 1])
     assert order == [("a", 0), ("a", 1), ("b", 0), ("c", 0), ("b", 1), ("c", 1)]
+
+
+def test_ablation_table_means_only_finished_seeds():
+    runs = [{"run": "ppg_shared_s0", "finished": True, "env_steps": 5_000_000,
+             "budget": 5_000_000, "success_rate": 0.86},
+            {"run": "ppg_shared_s1", "finished": False, "env_steps": 2_359_296,
+             "budget": 5_000_000, "success_rate": 0.1}]
+    row = table_row("ppg_shared", runs)
+    assert (row["mean"], row["std"], row["seeds"]) == (0.86, 0.0, 1)
+    markdown = format_table({"episodes": 100, "rows": [row]})
+    assert ("| ppg_shared | 0.803 ± 0.091 | 0.860 ± 0.000 | 1 | 5e+06 (5e+06) | "
+            "ppg_shared_s1: 0.100 at 2.36e+06 |") in markdown
+    only_unfinished = table_row("ppg_shared", runs[1:])
+    assert only_unfinished["mean"] is None and only_unfinished["seeds"] == 0
+    assert "| none finished | 0 |" in format_table({"episodes": 100, "rows": [only_unfinished]})
 
 
 def test_cli_ablation_runs_every_variant_and_writes_the_table(tmp_path):

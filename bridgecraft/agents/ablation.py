@@ -5,7 +5,8 @@ order the compute should go (all seeds of PPG shared, then one seed of every oth
 then their remaining seeds), resuming any run that was interrupted and skipping any that
 has finished. `write_report` evaluates whatever exists (a finished run's final policy, or an
 unfinished run's latest checkpoint, flagged with the steps it reached) deterministically on
-the 100 hard cases and writes `table.md`, `table.json` and `curves.png`.
+the 100 hard cases and writes `table.md`, `table.json` and `curves.png`. The mean and the
+curves are of the finished runs; an unfinished run is listed beside them.
 """
 
 from __future__ import annotations
@@ -92,13 +93,9 @@ def write_report(out: Path, variants: list[str], seeds: list[int],
             directory = run_dir(out, variant, seed)
             if (directory / CHECKPOINT).is_file() or (directory / MODEL).is_file():
                 runs.append(_run_figures(directory, episodes))
-                run_dirs.append(directory)
-        rates = [r["success_rate"] for r in runs]
-        paper_mean, paper_std = VARIANTS[variant][1]
-        rows.append({"variant": variant, "paper_mean": paper_mean, "paper_std": paper_std,
-                     "mean": float(np.mean(rates)) if rates else None,
-                     "std": float(np.std(rates)) if rates else None,
-                     "seeds": len(runs), "runs": runs})
+                if runs[-1]["finished"]:  # the curves average seeds over their common steps
+                    run_dirs.append(directory)
+        rows.append(table_row(variant, runs))
     table = {"episodes": episodes, "cases": "hard", "deterministic": True, "rows": rows}
     (out / "table.json").write_text(json.dumps(table, indent=2) + "\n")
     (out / "table.md").write_text(format_table(table))
@@ -107,20 +104,34 @@ def write_report(out: Path, variants: list[str], seeds: list[int],
     return table
 
 
+def table_row(variant: str, runs: list[dict]) -> dict:
+    """The variant's row: mean and std over its finished runs (a run stopped early is not a
+    seed at the budget), and every run's figures."""
+    rates = [r["success_rate"] for r in runs if r["finished"]]
+    paper_mean, paper_std = VARIANTS[variant][1]
+    return {"variant": variant, "paper_mean": paper_mean, "paper_std": paper_std,
+            "mean": float(np.mean(rates)) if rates else None,
+            "std": float(np.std(rates)) if rates else None,
+            "seeds": len(rates), "runs": runs}
+
+
 def format_table(table: dict) -> str:
     lines = [f"Success on {table['episodes']} hard cases (deterministic), mean ± std over "
-             f"seeds. Paper: 3 seeds at 2e7 env steps, 32 workers.", "",
-             "| variant | paper | ours | seeds | env steps per run (budget) |",
-             "|---|---|---|---|---|"]
+             f"the seeds that finished. Paper: 3 seeds at 2e7 env steps, 32 workers.", "",
+             "| variant | paper | ours | seeds | env steps per run (budget) | unfinished runs: "
+             "success at env steps |",
+             "|---|---|---|---|---|---|"]
     for row in table["rows"]:
         paper = f"{row['paper_mean']:.3f} ± {row['paper_std']:.3f}"
         if not row["runs"]:
-            lines.append(f"| {row['variant']} | {paper} | not run | 0 | |")
+            lines.append(f"| {row['variant']} | {paper} | not run | 0 | | |")
             continue
-        ours = f"{row['mean']:.3f} ± {row['std']:.3f}"
-        steps = ", ".join(f"{r['env_steps']:.3g}" + ("" if r["finished"] else " (unfinished)")
-                          for r in row["runs"])
+        finished = [r for r in row["runs"] if r["finished"]]
+        ours = f"{row['mean']:.3f} ± {row['std']:.3f}" if finished else "none finished"
+        steps = ", ".join(f"{r['env_steps']:.3g}" for r in finished)
+        unfinished = ", ".join(f"{r['run']}: {r['success_rate']:.3f} at {r['env_steps']:.3g}"
+                               for r in row["runs"] if not r["finished"])
         budget = row["runs"][0]["budget"]
         lines.append(f"| {row['variant']} | {paper} | {ours} | {row['seeds']} | {steps} "
-                     f"({budget:.3g}) |")
+                     f"({budget:.3g}) | {unfinished} |")
     return "\n".join(lines) + "\n"

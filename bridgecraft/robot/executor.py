@@ -475,7 +475,17 @@ class Builder:
         """Bring the held block to just above its resting pose, then press it down to
         `release` (RELEASE_PRESS below that pose): SET_DOWN_HOVER."""
         self.arm.move_line(release + [0, 0, RELEASE_PRESS + SET_DOWN_HOVER], rotation)
-        self.arm.move_line(release, rotation, remove_offset=False)
+        try:
+            self.arm.move_line(release, rotation, remove_offset=False)
+        except MotionError as error:
+            # The press carries the hover's servo correction. Where something held the hand
+            # back on the way down, that correction is centimetres, and the press is aimed
+            # that far beyond the pose (traced: 15 cm, below the table, on a pillar slide).
+            wound = float(np.linalg.norm(self.arm.servo_offset[0]))
+            raise MotionError(f"cannot press the block down at "
+                              f"{np.round(release, 3).tolist()}: the servo correction "
+                              f"carried from the way down is {wound * 1000:.0f} mm "
+                              f"(something held the hand back); {error}") from error
 
     def _go_home(self) -> None:
         if np.abs(self.arm.q - self.arm.home).max() > HOME_TOLERANCE:
