@@ -50,10 +50,12 @@ PLACE_APPROACHES = (APPROACH_DISTANCE, 0.05)  # m, tried in turn: a low sideways
 # A grasp never approaches from below, nor along y (into a cliff) unless it comes down at
 # least STEEP_APPROACH below the horizontal, onto the block.
 STEEP_APPROACH = np.radians(40.0)
-# A hand is tilted when its approach axis is between these cosines of straight down. Only a
-# tilted hand may also come straight down to its release pose (`pre_place_moves`), not a
-# sideways one (a pillar held from the front) nor one that already points down.
-TILTED_HAND_COSINES = (0.5, np.cos(np.radians(1.0)))
+# A hand is sideways when the cosine of its approach axis to the vertical is below
+# SIDEWAYS_COSINE (more than 60 degrees off it: a pillar held from the front), and tilted
+# between that and TILTED_HAND_COSINE. Only a tilted hand may also come straight down to its
+# release pose (`pre_place_moves`), not a sideways one nor one that already points down.
+SIDEWAYS_COSINE = 0.5
+TILTED_HAND_COSINE = np.cos(np.radians(1.0))
 PRE_PLACE_RISE = 0.02  # m: the pre-place pose is also this much higher (a sideways approach
 # would otherwise start with the block skimming the table)
 LIFT_HEIGHT = 0.15  # m above the staging table after grasping
@@ -202,7 +204,7 @@ def pre_place_moves(approach: np.ndarray) -> list[tuple[np.ndarray, float, float
     further out still: for a block leaning 45 degrees off the left cliff that is out of the
     arm's reach, while the release pose is not (traced on the policy's 0.32 m design)."""
     moves = [(approach, distance, PRE_PLACE_RISE) for distance in PLACE_APPROACHES]
-    if TILTED_HAND_COSINES[0] < -approach[2] < TILTED_HAND_COSINES[1]:
+    if SIDEWAYS_COSINE < -approach[2] < TILTED_HAND_COSINE:
         moves += [(np.array([0.0, 0.0, -1.0]), distance, 0.0) for distance in PLACE_APPROACHES]
     return moves
 
@@ -574,6 +576,7 @@ class Builder:
                    for rotation in placement_grasps(target_rotation, grasp_in_block,
                                                     self.square_section)
                    for move in pre_place_moves(rotation[:, 2])]
+
         def release_pose(rotation: np.ndarray) -> np.ndarray:  # grasp frame, not block centre
             return target_position - [0, 0, RELEASE_PRESS] - rotation @ arm.held.offset_position
 
@@ -586,7 +589,7 @@ class Builder:
                 # The release pose must be reachable; it touches the structure by design.
                 arm.solve(release, rotation, seed=pre, check_collisions=False)
                 arm.move_to(pre)
-                if upright and abs(approach[2]) < 0.5:  # held sideways, its top face clear
+                if upright and abs(approach[2]) < SIDEWAYS_COSINE:  # its top face clear
                     self._see_upright_in_hand()
                     release = release_pose(rotation)
                     arm.solve(release, rotation, seed=pre, check_collisions=False)
