@@ -19,12 +19,16 @@ from bridgecraft.robot.executor import (
     HELD_TOP_BAND,
     LYING_ACROSS,
     PLACE_APPROACHES,
+    SLIDE_LIFT,
     STAND_IN_CLEARANCE,
+    UPRIGHT_GRIP_BELOW_TOP,
     Builder,
     effective_targets,
     placement_grasps,
     pre_place_moves,
     rotation_x,
+    rotation_z,
+    square_top_down,
 )
 from bridgecraft.robot.ik import ArmIK
 from bridgecraft.robot.perception import (
@@ -74,7 +78,8 @@ def test_perception_error_on_random_staging(robot):
 
 
 def test_bridge_camera_finds_a_pillar_top(robot):
-    """What the pillar slide relies on: the centre of a pillar's top face in the valley."""
+    """What the pillar slide relies on: the centre of a pillar's top face in the valley,
+    also beside a cliff whose top, flush with the pillar's, lies inside the search disc."""
     model, ids = robot
     data = mujoco.MjData(model)
     data.qpos[ids.arm_qpos] = HOME
@@ -82,7 +87,9 @@ def test_bridge_camera_finds_a_pillar_top(robot):
     pillar = ids.block_qpos[1]
     upright = np.empty(4)
     mujoco.mju_mat2Quat(upright, np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]).ravel())
-    for pillar_xy in ((0.004, 0.03), (-0.006, -0.04)):
+    left_cliff_face = -0.22 / 2
+    beside_cliff = left_cliff_face + 0.005 + SCENE.block_thickness / 2
+    for pillar_xy in ((0.004, 0.03), (-0.006, -0.04), (0.003, beside_cliff)):
         data.qpos[pillar:pillar + 7] = [*pillar_xy, SCENE.block_length / 2, *upright]
         mujoco.mj_forward(model, data)
         seen = top_face_center(camera, data, SCENE.cliff_height, 0.004, np.array(pillar_xy),
@@ -428,3 +435,53 @@ def test_places_a_block_leaning_off_the_cliff():
     # turns it by about 1 degree (3.7 degrees measured here, 1.3 in the whole build). Held
     # from the front it slid off by 12 mm and 12 degrees, or fell.
     assert placement.position_error_m < 0.005 and placement.angle_error_deg < 5.0
+
+
+def _stand_pillar(builder: Builder, physical: int, y: float) -> None:
+    arm = builder.arm
+    adr = arm.ids.block_qpos[physical]
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, (rotation_x(np.pi / 2) @ LYING_ACROSS).ravel())
+    arm.data.qpos[adr:adr + 7] = [0.0, y, SCENE.block_length / 2, *quat]
+    arm.data.qvel[arm.ids.block_dofs[physical]:arm.ids.block_dofs[physical] + 6] = 0
+    mujoco.mj_forward(arm.model, arm.data)
+    arm.wait(0.3)
+
+
+def test_slide_turns_the_hand_to_keep_its_fingers_off_the_cliffs():
+    gap = 0.22
+    builder = Builder(SCENE, gap)
+    height = SCENE.block_length - UPRIGHT_GRIP_BELOW_TOP
+    turned = square_top_down() @ rotation_z(np.pi)
+    shift = np.array([0.0, 0.003])
+    # In the open both turns come down clear; the first is kept.
+    _stand_pillar(builder, 0, 0.0)
+    assert np.allclose(builder._slide_turn(np.array([0, 0.0, height]), shift, 0),
+                       square_top_down())
+    # 15 mm from a cliff face only the turn whose shorter finger faces that cliff fits:
+    # one turn at the left cliff, the other at the right.
+    face_offset = 0.015 + SCENE.block_thickness / 2
+    for y, expected in ((-gap / 2 + face_offset, square_top_down()),
+                        (gap / 2 - face_offset, turned)):
+        _stand_pillar(builder, 0, y)
+        assert np.allclose(builder._slide_turn(np.array([0, y, height]), shift, 0), expected)
+    # 4 mm from it neither does (the policy's 0.256 m design stands a pillar there).
+    y = -gap / 2 + 0.004 + SCENE.block_thickness / 2
+    _stand_pillar(builder, 0, y)
+    assert builder._slide_turn(np.array([0, y, height]), shift, 0) is None
+
+
+def test_a_slid_pillar_lands_where_it_was_slid():
+    # Gripped UPRIGHT_GRIP_BELOW_TOP down, a pillar slid 23 mm along y lands 4 mm off (the
+    # opening fingers drag it along x, which the bridge does not depend on); gripped 2.5 cm
+    # below its top it tilted in the fingers and landed 13-15 mm off along x (measured).
+    builder = Builder(SCENE, 0.22)
+    _stand_pillar(builder, 0, 0.0)
+    top = SCENE.block_length
+    builder._slide(np.array([0.0, 0.0, top - UPRIGHT_GRIP_BELOW_TOP]), np.array([0.0, 0.023]),
+                   SLIDE_LIFT)
+    arm = builder.arm
+    body = arm.ids.block_bodies[0]
+    assert np.linalg.norm(arm.data.xpos[body][:2] - [0.0, 0.023]) < 0.006
+    assert abs(arm.data.xpos[body][1] - 0.023) < 0.002
+    assert abs(arm.data.xmat[body].reshape(3, 3)[2, 0]) > 0.999  # still upright

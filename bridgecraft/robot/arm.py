@@ -54,6 +54,7 @@ class Arm:
         self.scene = scene
         self.model, self.ids = build_robot_scene(scene, gap, center)
         self.data = mujoco.MjData(self.model)
+        self._scratch = mujoco.MjData(self.model)  # for geometry at other joint angles
         self.ik = ArmIK(self.model, self.ids, seed)
         self.checker = CollisionChecker(self.model, self.ids)
         self.seed = seed
@@ -120,6 +121,16 @@ class Arm:
         for k in range(1, steps + 1):
             self.data.ctrl[fingers] = start + (FINGER_OPEN - start) * k / steps
             self._step()
+
+    def finger_clearance(self, q: np.ndarray, geoms: list[int], reach: float) -> float:
+        """Smallest distance (capped at `reach`) from the fingers, as they are now, to
+        `geoms` with the arm at joint angles `q`; negative where they would overlap."""
+        scratch = self._scratch
+        scratch.qpos[:] = self.data.qpos
+        scratch.qpos[self.ids.arm_qpos] = q
+        mujoco.mj_kinematics(self.model, scratch)
+        return min((mujoco.mj_geomDistance(self.model, scratch, finger, geom, reach, None)
+                    for finger in self.ids.finger_geoms for geom in geoms), default=reach)
 
     def grasp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         mujoco.mj_kinematics(self.model, self.data)

@@ -90,18 +90,25 @@ PUSH_TIP_ABOVE_BOTTOM, PUSH_CLEARANCE, PUSH_ROOM, PUSH_STANDOFF = 0.008, 0.003, 
 SLIDE_LIFT = 0.004
 # A pillar too near a cliff for the sideways hand (its fingers would be in the cliff) is
 # stood up further in, STAND_IN_STEP at a time up to STAND_IN_RANGE away, where the fingers
-# clear the other pillars by STAND_IN_CLEARANCE, then regrasped top-down at its upper end
+# clear the other pillars by STAND_IN_CLEARANCE, then regrasped top-down
 # (fingers closing along x, parallel to the cliff faces) and slid into place.
 STAND_IN_STEP = 0.01
 STAND_IN_RANGE = 0.10
 STAND_IN_CLEARANCE = 0.05
 SLIDE_ATTEMPTS, SLIDE_TOLERANCE = 3, 0.002  # slides of a pillar, each measured afterwards
+# An upright block is gripped top-down (to slide it, or to lower it in from a cliff top)
+# this far below its top face: as deep as the open hand goes with 8 mm to spare. Aimed at
+# its centre of mass, 6 cm down, the hand landed on its top at 5.3 cm and the offset
+# removal pressed it down by 2.5 cm (measured). Gripped 2.5 cm below its top, a slid pillar
+# tilted in the fingers and landed 13-15 mm off along x (measured in the open).
+UPRIGHT_GRIP_BELOW_TOP = 0.045
+FINGER_CLEARANCE = 0.003  # m: the open fingers keep this from a cliff or a block in a slide
 # Where no stand-in fits either (a pillar in a gap about a block wide has a cliff within a
 # hand's width on both sides), the pillar is stood up on top of a cliff, CLIFF_SPOT_INSET in
 # from its edge and CLIFF_SPOT_X towards the arm (at x = 0 the top-down regrasp above it is
-# at the edge of the arm's reach, measured), regrasped top-down at its centre of mass (held
-# at its upper end it swings in the fingers while carried: a 3 cm error, measured) and
-# lowered into the gap from above (`carry_upright`).
+# at the edge of the arm's reach, measured), regrasped top-down UPRIGHT_GRIP_BELOW_TOP down
+# (held 2.5 cm below its top it swung in the fingers while carried: a 3 cm error, measured)
+# and lowered into the gap from above (`carry_upright`).
 CLIFF_SPOT_INSET, CLIFF_SPOT_X = 0.12, 0.05
 # The held block's top face is seen HELD_END_FROM or more from its centre along its length
 # (the fingers, about 3.4 cm either side, hide the rest) within HELD_TOP_BAND of where the
@@ -453,17 +460,27 @@ class Builder:
             return right[0] - ABUT_CLEARANCE, end - half
         return None
 
-    def _slide(self, position: np.ndarray, shift: np.ndarray, lift: float) -> None:
+    def _slide(self, position: np.ndarray, shift: np.ndarray, lift: float,
+               rotation: np.ndarray | None = None) -> None:
         """Grasp top-down at `position` (fingers closing along x, parallel to the cliff
-        faces, the hand turned so that the closed fingers hold the block square), lift by
+        faces, the hand turned so that the closed fingers hold the block square: `rotation`,
+        by default `square_top_down()`), lift by
         `lift` (0: slide it on its supports), move by `shift` (x, y), set it down pressing
-        RELEASE_PRESS and let go."""
+        RELEASE_PRESS and let go.
+
+        The moves after the grip start from where the hand is once closed: closing on a
+        block that stands on its supports pushes the hand up by about 6 mm (measured on a
+        pillar). Aimed from the grasp point instead, the lift never cleared the ground and
+        the offset removal pressed the pillar down while it was dragged (traced on the
+        policy's 0.168 m design); on 0.289 m the set-down met the ground early and the
+        command was wound 2.7 cm down."""
         arm = self.arm
-        rotation = square_top_down()
-        moved = position + [shift[0], shift[1], 0.0]
+        rotation = square_top_down() if rotation is None else rotation
         arm.move_to(arm.solve(position + [0, 0, APPROACH_DISTANCE], rotation))
         arm.move_line(position, rotation)
         arm.grip(True)
+        position, _ = arm.grasp_pose()
+        moved = position + [shift[0], shift[1], 0.0]
         try:
             arm.move_line(position + [0, 0, lift], rotation)
             arm.move_line(moved + [0, 0, lift], rotation)
@@ -613,6 +630,7 @@ class Builder:
         """Place the held block; a pillar the hand cannot reach sideways where it belongs
         is stood up further from the cliff and slid there (`STAND_IN_*`), or else carried
         upright from a cliff top (`carry_upright`)."""
+        block = self.arm.held.block
         try:
             self.place(target, target_rotation)
             return
@@ -636,7 +654,7 @@ class Builder:
                                   f"{carry_error}") from carry_error
         top = target[2] + self.scene.block_length / 2
         seen_near = stand_in[:2]
-        for _ in range(SLIDE_ATTEMPTS):
+        for attempt in range(SLIDE_ATTEMPTS):
             self._go_home()  # out of the bridge camera's view
             # Its top face's centre, in x too: fingers closing off-centre would tip it over.
             seen = top_face_center(self.bridge_camera, self.arm.data, top, TOP_BAND,
@@ -647,15 +665,52 @@ class Builder:
             shift = target[:2] - seen
             if np.linalg.norm(shift) < SLIDE_TOLERANCE:
                 return
-            grip = np.array([seen[0], seen[1], top - self.scene.block_thickness / 2])
-            self._slide(grip, shift, SLIDE_LIFT)
+            grip = np.array([*seen, top - UPRIGHT_GRIP_BELOW_TOP])
+            rotation = self._slide_turn(grip, shift, block)
+            if rotation is None:
+                if attempt == 0:
+                    raise MotionError(f"no room for the open hand to slide the pillar "
+                                      f"stood up at y = {stand_in[1]:.3f} to y = "
+                                      f"{target[1]:.3f}: its fingers would come within "
+                                      f"{FINGER_CLEARANCE * 1000:.0f} mm of a cliff or a "
+                                      f"block")
+                return  # left where the last slide put it: the next would hit a cliff
+            self._slide(grip, shift, SLIDE_LIFT, rotation)
             seen_near = target[:2]
+
+    def _slide_turn(self, grip: np.ndarray, shift: np.ndarray,
+                    block: int) -> np.ndarray | None:
+        """The top-down hand that slides `block`, gripped at `grip`, by `shift`, turned
+        either way about the vertical (the far finger of its pair reaches about 4.7 cm one way
+        and 3.6 cm the other): of those whose open fingers come down at `grip` FINGER_CLEARANCE
+        clear of the cliffs and the other blocks, the one whose fingers open widest of them
+        where the slide ends; None if neither comes down clear. A finger set down on a cliff
+        top held the hand 5 cm up, and the servo correction that followed wound the command
+        12 cm down and tipped the pillar (traced). Opening against a cliff face where the
+        slide ends only stops that finger (a pillar 4 mm from the cliff was slid there)."""
+        arm = self.arm
+        others = [*arm.ids.cliff_geoms, *np.delete(arm.ids.block_geoms, block).tolist()]
+        best, best_end = None, -np.inf
+        for rotation in (square_top_down(), square_top_down() @ rotation_z(np.pi)):
+            try:
+                at_grip = arm.solve(grip, rotation, check_collisions=False)
+                at_end = arm.solve(grip + [shift[0], shift[1], 0.0], rotation, seed=at_grip,
+                                   check_collisions=False)
+            except MotionError:
+                continue
+            if arm.finger_clearance(at_grip, others, FINGER_CLEARANCE) < FINGER_CLEARANCE:
+                continue
+            end_clearance = arm.finger_clearance(at_end, others, FINGER_CLEARANCE)
+            if end_clearance > best_end:
+                best, best_end = rotation, end_clearance
+        return best
 
     def carry_upright(self, target: np.ndarray, target_rotation: np.ndarray) -> None:
         """Stand the held block up on top of a cliff (nearer cliff first; spots where an
         earlier attempt left a block are skipped), see its top face from the bridge camera,
-        regrasp it top-down at its centre and lower it into place from above. If it cannot
-        be lowered in, it is stood back on the cliff top rather than let go near the gap."""
+        regrasp it top-down (`UPRIGHT_GRIP_BELOW_TOP` down) and lower it into place from
+        above. If it cannot be lowered in, it is stood back on the cliff top rather than let
+        go near the gap."""
         arm, block = self.arm, self.arm.held.block
         errors = []
         for spot in self._cliff_top_spots(target):
@@ -675,15 +730,18 @@ class Builder:
             raise MotionError(f"the block stood up on the cliff at "
                               f"{np.round(spot[:2], 3).tolist()} is not seen standing there")
         center = np.array([*seen, spot[2]])
+        grip = np.array([*seen, top - UPRIGHT_GRIP_BELOW_TOP])
         rotation = square_top_down()
-        arm.move_to(arm.solve(center + [0, 0, APPROACH_DISTANCE], rotation))
-        arm.move_line(center, rotation)
+        arm.move_to(arm.solve(grip + [0, 0, APPROACH_DISTANCE], rotation))
+        arm.move_line(grip, rotation)
+        arm.grip(True)
+        # Where the hand is once closed (closing on a block that stands on its support
+        # moves the hand, not the block) gives the block's place in the hand.
         hand_position, hand_rotation = arm.grasp_pose()
         in_hand = hand_rotation.T @ (center - hand_position)
         in_hand[0] = 0.0  # closing centres it across the fingers (grasp x)
-        arm.grip(True)
         arm.held = HeldBlock(block, in_hand, upright_in_hand(hand_rotation.T @ target_rotation))
-        arm.move_line(center + [0, 0, APPROACH_DISTANCE], rotation)
+        arm.move_line(grip + [0, 0, APPROACH_DISTANCE], rotation)
         self.occupied_spots.pop()
         try:
             self.place(target, target_rotation)

@@ -149,15 +149,25 @@ def top_face_center(camera: DepthCamera, data: mujoco.MjData, height: float, ban
 def top_face(camera: DepthCamera, data: mujoco.MjData, height: float, band: float,
              near: np.ndarray, radius: float) -> tuple[np.ndarray, float] | None:
     """((x, y) centre, median height) of the top face seen within `band` of `height`
-    inside the disc of `radius` around `near` (x, y), or None when nothing is seen there."""
+    inside the disc of `radius` around `near` (x, y), or None when nothing is seen there.
+
+    The face is the connected patch of such pixels nearest to `near`: a cliff top at the
+    same height inside the disc is another patch. Taken in, it moved a pillar's seen centre
+    by 1.7 cm towards the cliff, and the slide that followed put a finger on the cliff top
+    (traced on the policy's 0.168 m design)."""
     _, depth = camera.capture(data)
-    points = camera.points(data, depth).reshape(-1, 3)
-    keep = ((np.abs(points[:, 2] - height) < band)
-            & (np.linalg.norm(points[:, :2] - near, axis=1) < radius))
-    if not keep.any():
+    points = camera.points(data, depth)
+    mask = ((np.abs(points[..., 2] - height) < band)
+            & (np.linalg.norm(points[..., :2] - near, axis=-1) < radius))
+    if not mask.any():
         return None
-    low, high = points[keep, :2].min(axis=0), points[keep, :2].max(axis=0)
-    return (low + high) / 2, float(np.median(points[keep, 2]))
+    rows, cols = np.nonzero(mask)
+    nearest = np.argmin(np.linalg.norm(points[rows, cols, :2] - near, axis=1))
+    region = next(region for region in label_regions(mask)
+                  if ((region[:, 0] == rows[nearest]) & (region[:, 1] == cols[nearest])).any())
+    face = points[region[:, 0], region[:, 1]]
+    low, high = face[:, :2].min(axis=0), face[:, :2].max(axis=0)
+    return (low + high) / 2, float(np.median(face[:, 2]))
 
 
 def held_top_height(camera: DepthCamera, data: mujoco.MjData, center: np.ndarray,
