@@ -4,10 +4,11 @@
         [--seed 0] [--json FILE]
 
 The designer (the oracle, or the shipped policy) designs each width in the design simulator;
-the arm builds the structure the design leaves standing (`final_structure`), as
-`bridgecraft build` does. Reports, over the widths whose design stands, the share the arm
-builds standing (the same ray-cast test), the median RRT-Connect planning time per move and
-the largest placement error, plus the three paper widths (0.10, 0.22, 0.32 m).
+the arm builds the structure the design leaves standing, leaning blocks' holds on corners
+widened (`buildable_structure`), as `bridgecraft build` does. Reports, over the widths
+whose design stands, the share the arm builds standing (the same ray-cast test), the median
+RRT-Connect planning time per move and the largest placement error, plus the three paper
+widths (0.10, 0.22, 0.32 m).
 """
 
 from __future__ import annotations
@@ -21,9 +22,9 @@ import numpy as np
 from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design.episode import make_designer, run_design
-from bridgecraft.design.structure import final_structure
 from bridgecraft.env.tasks import gap_range
 from bridgecraft.robot.executor import Builder
+from bridgecraft.robot.margins import buildable_structure
 
 PAPER_WIDTHS = (0.10, 0.22, 0.32)
 
@@ -36,7 +37,7 @@ def build(width: float, center: float, seed: int, designer) -> dict:
         return {"width": width, "center": center, "design_success": False, "success": None,
                 "planning_times_s": [], "placement_error_max_m": None, "placed": 0,
                 "instructions": 0, "failures": [], "wall_s": time.perf_counter() - start}
-    structure = final_structure(designed.instructions, scene, width, center)
+    structure = buildable_structure(designed.instructions, scene, width, center)
     report = Builder(scene, width, center, seed=seed).build(structure)
     return {"width": width, "center": center, "design_success": True,
             "design_blocks": designed.blocks_used, "success": report.success,

@@ -185,8 +185,8 @@ def _build(args) -> int:
     from bridgecraft.blueprint import load_blueprint
     from bridgecraft.design.episode import make_designer, run_design
     from bridgecraft.design.oracle import DesignError
-    from bridgecraft.design.structure import final_structure
     from bridgecraft.robot.executor import Builder
+    from bridgecraft.robot.margins import buildable_structure
     from bridgecraft.sim.render import IMAGE_SUFFIXES, VIDEO_SUFFIXES
 
     _check_paths((args.image, IMAGE_SUFFIXES), (args.video, VIDEO_SUFFIXES))
@@ -203,7 +203,7 @@ def _build(args) -> int:
             instructions = designed.instructions
         # The arm builds what the blueprint leaves standing (a policy's moves and removals
         # of blocks already placed are design steps, not construction steps).
-        structure = final_structure(instructions, scene, args.width, args.center)
+        structure = buildable_structure(instructions, scene, args.width, args.center)
         builder = Builder(scene, args.width, args.center, seed=args.seed,
                           record=bool(args.image or args.video))
         report = builder.build(structure)
@@ -285,10 +285,10 @@ def _demo(args) -> int:
 
 
 def _demo_build(outcome, stem: Path) -> bool:
-    from bridgecraft.design.structure import final_structure
     from bridgecraft.robot.executor import Builder
+    from bridgecraft.robot.margins import buildable_structure
 
-    structure = final_structure(outcome.instructions, SceneConfig(), outcome.width)
+    structure = buildable_structure(outcome.instructions, SceneConfig(), outcome.width)
     report = Builder(SceneConfig(), outcome.width, record=True).build(structure)
     image, video = stem.with_suffix(".png"), stem.with_suffix(".gif")
     _save_build(report, image, video)
