@@ -23,6 +23,7 @@ from bridgecraft.robot.executor import (
     STAND_IN_CLEARANCE,
     UPRIGHT_GRIP_BELOW_TOP,
     Builder,
+    deck_joints,
     effective_targets,
     placement_grasps,
     pre_place_moves,
@@ -485,3 +486,26 @@ def test_a_slid_pillar_lands_where_it_was_slid():
     assert np.linalg.norm(arm.data.xpos[body][:2] - [0.0, 0.023]) < 0.006
     assert abs(arm.data.xpos[body][1] - 0.023) < 0.002
     assert abs(arm.data.xmat[body].reshape(3, 3)[2, 0]) > 0.999  # still upright
+
+
+def test_only_the_blueprints_joints_are_closed(monkeypatch):
+    # The policy's 0.108 m design: two decks held out from the cliffs, 4.6 mm apart. Aimed
+    # to touch the first, the second tipped it into the gap; the blueprint has no joint
+    # there, so the second is put where the blueprint says.
+    width, center = 0.10826, -0.00969
+    deck_z = SCENE.cliff_height + SCENE.block_thickness / 2
+    first, second = Instruction(1, -0.07, deck_z, 0.0), Instruction(0, 0.0546, deck_z, 0.0)
+    half = SCENE.block_length / 2
+    assert deck_joints([first, second], SCENE) == []
+    touching = Instruction(0, first.y + 2 * half + 0.0008, deck_z, 0.0)
+    [joint] = deck_joints([first, touching], SCENE)
+    assert joint == pytest.approx([first.y + half + 0.0004, deck_z])
+    builder = Builder(SCENE, width, center=center)
+    seen_first = [(first.y - half, first.y + half)]
+    monkeypatch.setattr(builder, "_deck_intervals", lambda tolerance: seen_first)
+    target = np.array([0.0, second.y, deck_z])
+    builder.joints = deck_joints([first, second], SCENE)
+    assert builder.abutted_target(target, 0.0) == pytest.approx(target)
+    builder.joints = None  # joints unknown: any seen neighbour within reach is one
+    assert builder.abutted_target(target, 0.0)[1] == pytest.approx(
+        first.y + 2 * half + ABUT_CLEARANCE)

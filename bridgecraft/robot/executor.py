@@ -71,7 +71,10 @@ SETTLE_AFTER_PLACE = 0.6  # s
 # Closing the joints: a deck whose end the blueprint puts within ABUT_RANGE of a deck that
 # the bridge camera sees is aimed to touch it, ABUT_CLEARANCE away, whatever the blueprint's
 # coordinates say: the placement error (millimetres) would otherwise open cracks. A crack
-# wider than CRACK_LIMIT that remains is slid shut (`close_crack`).
+# wider than CRACK_LIMIT that remains is slid shut (`close_crack`). Only joints that the
+# blueprint has (two decks' ends within CRACK_LIMIT, `deck_joints`) are closed: the
+# policy's 0.108 m design holds two decks out from the cliffs, 4.6 mm apart, and aimed to
+# touch, the second tipped the first into the gap (traced).
 ABUT_RANGE = 0.012
 ABUT_CLEARANCE = 0.0005
 BRIDGE_CAMERA_SIZE = (960, 1280)  # ~0.9 mm per pixel on the deck
@@ -258,6 +261,18 @@ def effective_targets(instructions: list[Instruction], scene: SceneConfig, gap: 
     return effective
 
 
+def deck_joints(instructions: list[Instruction], scene: SceneConfig) -> list[np.ndarray]:
+    """(y, z) where the ends of two lying decks of the blueprint (each block where its last
+    instruction puts it) meet at the same height, CRACK_LIMIT apart or less."""
+    last = {instruction.block: instruction for instruction in instructions}
+    decks = [i for i in last.values() if np.isclose(np.sin(np.radians(i.angle)), 0.0)]
+    half = scene.block_length / 2
+    return [np.array([(left.y + right.y) / 2, left.z]) for left in decks for right in decks
+            if abs(left.z - right.z) < scene.block_thickness / 2
+            and -CRACK_LIMIT <= (right.y - half) - (left.y + half) <= CRACK_LIMIT
+            and left.y < right.y]
+
+
 class Builder:
     def __init__(self, scene: SceneConfig, gap: float, center: float = 0.0, seed: int = 0,
                  record: bool = False):
@@ -271,6 +286,9 @@ class Builder:
         self.pillars: list[float] = []  # y of the pillars stood up so far
         self.occupied_spots: list[np.ndarray] = []  # cliff-top spots a block was left on
         self.square_section = np.isclose(scene.block_depth, scene.block_thickness)
+        # The blueprint's joints between decks (`deck_joints`), set by `build`; None: any
+        # seen neighbour within ABUT_RANGE is one.
+        self.joints: list[np.ndarray] | None = None
 
     # ------------------------------------------------------------------ perception
     def staged_blocks(self) -> list[BlockEstimate]:
@@ -293,6 +311,13 @@ class Builder:
                               height + TOP_BAND, DECK_STRIP_HALF_WIDTH,
                               gap_tolerance=gap_tolerance)
 
+    def _designed_joint(self, y: float, z: float) -> bool:
+        """Whether the blueprint has a joint between decks within ABUT_RANGE of y at the
+        height of a deck centred at z."""
+        return self.joints is None or any(
+            abs(joint[1] - z) < self.scene.block_thickness / 2 and abs(joint[0] - y) < ABUT_RANGE
+            for joint in self.joints)
+
     def abutted_target(self, target: np.ndarray, angle: float) -> np.ndarray:
         """Shift a flat deck's target along y so that its ends touch the decks already in
         place next to them (seen by the bridge camera)."""
@@ -302,9 +327,11 @@ class Builder:
         half = self.scene.block_length / 2
         left_end, right_end = target[1] - half, target[1] + half
         shift_left = [end + ABUT_CLEARANCE - left_end for _, end in intervals
-                      if abs(end - left_end) < ABUT_RANGE]
+                      if abs(end - left_end) < ABUT_RANGE
+                      and self._designed_joint(left_end, target[2])]
         shift_right = [start - ABUT_CLEARANCE - right_end for start, _ in intervals
-                       if abs(start - right_end) < ABUT_RANGE]
+                       if abs(start - right_end) < ABUT_RANGE
+                       and self._designed_joint(right_end, target[2])]
         shifts = shift_left + shift_right
         if not shifts:
             return target
@@ -331,6 +358,9 @@ class Builder:
         if crack is None:
             return 0.0
         shift, deck_center = crack
+        near_end = deck_center + np.sign(shift) * self.scene.block_length / 2
+        if not self._designed_joint(near_end, target[2]):
+            return 0.0
         far_end = deck_center + np.sign(shift) * -self.scene.block_length / 2
         pushed = False
         if self._far_end_is_free(far_end, -np.sign(shift), intervals):
@@ -779,6 +809,7 @@ class Builder:
     # ------------------------------------------------------------------ a blueprint
     def build(self, instructions: list[Instruction]) -> BuildReport:
         start = time.perf_counter()
+        self.joints = deck_joints(instructions, self.scene)
         placements = []
         for index, (instruction, z, reset) in enumerate(
                 effective_targets(instructions, self.scene, self.gap, self.center)):
@@ -798,6 +829,7 @@ class Builder:
         seen surfaces beside a crack, the shorter whose outer end is free is pushed.
         Returns the widths of the cracks pushed; stops at the first move that fails."""
         closed = []
+        deck_z = self.scene.cliff_height + self.scene.block_thickness / 2
         for _ in range(len(self.physical)):
             try:
                 self._go_home()  # out of the bridge camera's view
@@ -805,7 +837,9 @@ class Builder:
                 break
             intervals = self._deck_intervals(CRACK_GAP_TOLERANCE)
             cracks = [(k, intervals[k + 1][0] - intervals[k][1])
-                      for k in range(len(intervals) - 1)]
+                      for k in range(len(intervals) - 1)
+                      if self._designed_joint((intervals[k][1] + intervals[k + 1][0]) / 2,
+                                              deck_z)]
             choice = None
             for k, width in cracks:
                 free = (self._free_sides(intervals, k, width)
@@ -817,8 +851,7 @@ class Builder:
                 break
             width, (_, far_end, shift) = choice
             try:
-                self._push(far_end, shift,
-                           self.scene.cliff_height + self.scene.block_thickness / 2)
+                self._push(far_end, shift, deck_z)
             except MotionError:
                 break
             closed.append(width)
