@@ -88,16 +88,17 @@ def _buildable_order(layered: list[Instruction], sim: BridgeSim) -> list[Instruc
     return order
 
 
+def moved_from(pose: np.ndarray, y: float, z: float, angle: float) -> bool:
+    """Whether a block's pose (x, y, z, quaternion) is more than ORDER_TOLERANCE or
+    ORDER_ANGLE_TOLERANCE from (y, z, angle)."""
+    turned = abs((angle_about_x(pose[3:]) - angle + 90.0) % 180.0 - 90.0)
+    return math.hypot(pose[1] - y, pose[2] - z) > ORDER_TOLERANCE or turned > ORDER_ANGLE_TOLERANCE
+
+
 def _stays(sim: BridgeSim, placed: Instruction, earlier: list[Instruction],
            poses_before: np.ndarray) -> bool:
     """Whether `placed` rests at its pose and the `earlier` blocks did not move."""
     poses = sim.block_poses()
-
-    def moved(block: int, y: float, z: float, angle: float) -> bool:
-        turned = abs((angle_about_x(poses[block, 3:]) - angle + 90.0) % 180.0 - 90.0)
-        return (math.hypot(poses[block, 1] - y, poses[block, 2] - z) > ORDER_TOLERANCE
-                or turned > ORDER_ANGLE_TOLERANCE)
-
-    return not (moved(placed.block, placed.y, placed.z, placed.angle)
-                or any(moved(i.block, *poses_before[i.block, 1:3],
-                             angle_about_x(poses_before[i.block, 3:])) for i in earlier))
+    return not (moved_from(poses[placed.block], placed.y, placed.z, placed.angle)
+                or any(moved_from(poses[i.block], *poses_before[i.block, 1:3],
+                                  angle_about_x(poses_before[i.block, 3:])) for i in earlier))

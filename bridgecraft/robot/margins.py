@@ -23,12 +23,7 @@ import numpy as np
 
 from bridgecraft.blueprint import Instruction
 from bridgecraft.config import SceneConfig
-from bridgecraft.design.structure import (
-    ORDER_ANGLE_TOLERANCE,
-    ORDER_TOLERANCE,
-    angle_about_x,
-    final_structure,
-)
+from bridgecraft.design.structure import angle_about_x, final_structure, moved_from
 from bridgecraft.sim import BridgeSim
 
 CORNER_OVERLAP = 0.006  # m a leaning block's end should reach past a corner it rests on
@@ -122,10 +117,6 @@ def _settle(structure: list[Instruction], k: int, moved: Instruction, scene: Sce
                                       angle_about_x(pose[3:]))
         result.append(instruction)
     poses = sim.block_poses()
-    for instruction in result:
-        pose = poses[instruction.block]
-        turned = abs((angle_about_x(pose[3:]) - instruction.angle + 90.0) % 180.0 - 90.0)
-        if (math.hypot(pose[1] - instruction.y, pose[2] - instruction.z) > ORDER_TOLERANCE
-                or turned > ORDER_ANGLE_TOLERANCE):
-            return None
+    if any(moved_from(poses[i.block], i.y, i.z, i.angle) for i in result):
+        return None
     return result if sim.is_success() else None
