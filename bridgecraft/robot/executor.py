@@ -242,6 +242,12 @@ def square_top_down() -> np.ndarray:
     return grasp_rotation(TOP_DOWN, np.array([np.cos(GRASP_YAW), np.sin(GRASP_YAW), 0.0]))
 
 
+def square_top_down_turns() -> tuple[np.ndarray, np.ndarray]:
+    """`square_top_down` and that hand turned half a turn about the vertical: both hold a
+    block square; their fingers spread differently."""
+    return square_top_down(), square_top_down() @ rotation_z(np.pi)
+
+
 def upright_in_hand(in_hand_rotation: np.ndarray) -> np.ndarray:
     """The rotation in the grasp frame of an upright block held top-down across square
     faces: the closing fingers align its faces with the grasp axes, turned by GRASP_YAW about
@@ -400,7 +406,7 @@ class Builder:
         bottom = deck_z - self.scene.block_thickness / 2
         last_error = None
         hand_z = bottom + PUSH_TIP_ABOVE_BOTTOM + self._hand_lowest_below_grasp()
-        for rotation in (square_top_down(), square_top_down() @ rotation_z(np.pi)):
+        for rotation in square_top_down_turns():
             above = np.array([0.0, far_end + outwards * PUSH_STANDOFF,
                               hand_z + APPROACH_DISTANCE])
             try:
@@ -721,7 +727,7 @@ class Builder:
         arm = self.arm
         others = [*arm.ids.cliff_geoms, *np.delete(arm.ids.block_geoms, block).tolist()]
         best, best_end = None, -np.inf
-        for rotation in (square_top_down(), square_top_down() @ rotation_z(np.pi)):
+        for rotation in square_top_down_turns():
             try:
                 at_grip = arm.solve(grip, rotation, check_collisions=False)
                 at_end = arm.solve(grip + [shift[0], shift[1], 0.0], rotation, seed=at_grip,

@@ -111,8 +111,8 @@ def _settle(structure: list[Instruction], k: int, moved: Instruction, scene: Sce
     for index, instruction in enumerate(structure):
         placed = moved if index == k else instruction
         sim.place(placed.block, placed.y, placed.z, placed.angle)
-        pose = sim.block_poses()[placed.block]
         if index == k:
+            pose = sim.block_poses()[placed.block]
             instruction = Instruction(placed.block, float(pose[1]), float(pose[2]),
                                       angle_about_x(pose[3:]))
         result.append(instruction)
