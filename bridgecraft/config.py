@@ -162,6 +162,11 @@ class ActionGrid:
         return index
 
 
+# The TaskConfig fields that only weigh the reward: a training run branched from another's
+# snapshot may change them (the restored episodes do not depend on them).
+REWARD_FIELDS = ("c_cons", "c_succ", "c_flat", "c_mat", "flat_tolerance")
+
+
 @dataclass(frozen=True)
 class TaskConfig:
     """The MDP: gap sampling, horizon, reward and the discrete action grid.
@@ -222,3 +227,9 @@ def override(config, **changes):
         raise ValueError(f"unknown {type(config).__name__} field(s) {unknown}; "
                          f"valid: {sorted(known)}")
     return replace(config, **changes)
+
+
+def with_paper_reward(task: TaskConfig) -> TaskConfig:
+    """`task` with the paper's reward weights (TaskConfig's defaults of REWARD_FIELDS)."""
+    paper = TaskConfig()
+    return replace(task, **{name: getattr(paper, name) for name in REWARD_FIELDS})

@@ -206,13 +206,15 @@ def test_length_scale_multiplies_positions_and_velocities_only():
 def test_evaluation_summary_numbers():
     from bridgecraft.agents.evaluate import summarise
 
-    def record(success, used, minimum, corrections=0, removals=0):
+    def record(success, used, minimum, corrections=0, removals=0, roughness=0.0):
         return {"success": success, "blocks_used": used, "min_blocks": minimum,
-                "flatness": 0.1 if success else 0.0, "return": 1.0,
+                "flatness": max(0.1 - roughness, 0.0) if success else 0.0,
+                "roughness_m": roughness, "return": 1.0,
                 "corrections": corrections, "removals": removals}
 
-    records = [record(True, 5, 5), record(True, 7, 5, corrections=2), record(False, 7, 7),
-               record(True, 1, 1, removals=1), record(False, 3, None), record(True, 6, 7)]
+    records = [record(True, 5, 5), record(True, 7, 5, corrections=2, roughness=0.3),
+               record(False, 7, 7), record(True, 1, 1, removals=1), record(False, 3, None),
+               record(True, 6, 7, roughness=0.04)]
     summary = summarise(records)
     assert summary["success_rate"] == pytest.approx(4 / 6)
     assert summary["success_by_min_blocks"] == {
@@ -221,5 +223,9 @@ def test_evaluation_summary_numbers():
     assert summary["mean_excess_blocks"] == pytest.approx(1 / 4)  # 0, 2, 0, -1 over the solved
     # At most the oracle's count is minimal: fewer (the last record) counts too.
     assert summary["minimal_material_rate"] == pytest.approx(3 / 4)
+    assert summary["blocks_used_by_min_blocks"] == {"1": {"1": 1}, "5": {"5": 1, "7": 1},
+                                                    "7": {"6": 1}}
+    assert summary["mean_roughness_m"] == pytest.approx(0.34 / 4)
+    assert summary["flat_deck_rate"] == pytest.approx(3 / 4)  # 0.3 m is beyond d = 0.1
     assert summary["correction_rate"] == pytest.approx(1 / 6)
     assert summary["removal_rate"] == pytest.approx(1 / 6)

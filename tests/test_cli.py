@@ -24,6 +24,9 @@ def test_design_json(capsys):
         assert key in out
     assert out["success"] and out["blocks_used"] == 3 and out["designer"] == "oracle"
     assert out["instructions"][0] == {"block": 0, "y": 0.0, "z": 0.06, "angle": 90.0}
+    # The finished bridge's reward per step: built (0.05 + 0.1), flat, 3 of 7 blocks used.
+    assert out["final_step_reward"] == pytest.approx(
+        0.05 + 0.1 + 1.5 * out["flatness"] + 0.1 * (1 - 3 / 7))
 
 
 def test_design_writes_image_and_video(tmp_path, capsys):

@@ -8,7 +8,7 @@ from gymnasium.utils.env_checker import check_env
 import bridgecraft
 from bridgecraft.bench.env_speed import random_action
 from bridgecraft.blueprint import Instruction
-from bridgecraft.config import ActionGrid, SceneConfig, TaskConfig
+from bridgecraft.config import ActionGrid, SceneConfig, TaskConfig, with_paper_reward
 from bridgecraft.design import design
 from bridgecraft.env import BridgeEnv, case_set
 from bridgecraft.env.observation import CLIFF_TYPE, OBJECT_DIM, quat_to_euler
@@ -90,6 +90,11 @@ def test_reward_hand_computed():
     assert partial.flatness == 0 and partial.material == 0 and partial.success == 0
     rough = reward_terms(covered, np.array([0.17, 0.3, 0.17, 0.3]), 3, 7, task)
     assert rough.flatness == 0.0  # variation 0.39 > d
+    # A shaped task tolerates more; with_paper_reward puts the paper's weights back.
+    shaped = TaskConfig(flat_tolerance=0.5, c_mat=1.0, horizon=20)
+    assert reward_terms(covered, np.array([0.17, 0.3, 0.17, 0.3]), 3, 7,
+                        shaped).flatness == pytest.approx(0.11)
+    assert with_paper_reward(shaped) == TaskConfig(horizon=20)
 
 
 def test_step_reward_matches_info_terms_for_a_built_bridge():

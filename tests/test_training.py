@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from bridgecraft.agents.ablation import VARIANTS, format_table, schedule, table_row
-from bridgecraft.agents.checkpoint import load_policy, save_model
+from bridgecraft.agents.checkpoint import load_policy, load_policy_and_tasks, save_model
 from bridgecraft.agents.evaluate import evaluate
 from bridgecraft.agents.rollout import ParallelEnvs, collect
 from bridgecraft.agents.train import make_policy, train
@@ -22,7 +22,8 @@ TINY = dict(num_envs=4, n_steps=8, n_minibatches=2, n_epochs=1, ppg_aux_epochs=1
             checkpoint_every=1, workers=0, total_steps=10**9, eval_every=2, eval_episodes=2)
 TIMING = ("wall_clock_s", "collect_env_steps_per_s", "update_samples_per_s",
           "train_env_steps_per_s", "eval_s")
-EVALUATION = ("eval_hard_success", "eval_mean_return", "eval_mean_blocks_used", "eval_s")
+EVALUATION = ("eval_hard_success", "eval_mean_return", "eval_mean_blocks_used",
+              "eval_minimal_material_rate", "eval_flat_deck_rate", "eval_s")
 
 
 class ConstantValuePolicy:
@@ -131,6 +132,17 @@ def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path):
     with pytest.raises(ValueError, match="feature_dim: 64 -> 32"):
         train(TrainConfig(**{**TINY, "feature_dim": 32}), tmp_path / "wider", progress=False,
               max_iterations=3, branch_from=straight / "snapshots" / "checkpoint_0002.pt")
+    # The reward's weights may change (a shaped fine-tune); the rest of the task may not.
+    shaped = TrainConfig(**{**TINY, "task": {"flat_tolerance": 0.3}})
+    train(shaped, tmp_path / "shaped", progress=False, max_iterations=3,
+          branch_from=straight / "snapshots" / "checkpoint_0002.pt")
+    assert TrainConfig.load(tmp_path / "shaped" / "config.json").task_config().flat_tolerance == 0.3
+    # ... and is judged by the paper's reward.
+    assert load_policy_and_tasks(tmp_path / "shaped" / "checkpoint.pt")[2] == TaskConfig()
+    with pytest.raises(ValueError, match="task: {} -> {'horizon': 20}"):
+        train(TrainConfig(**{**TINY, "task": {"horizon": 20}}), tmp_path / "shorter",
+              progress=False, max_iterations=3,
+              branch_from=straight / "snapshots" / "checkpoint_0002.pt")
 
 
 def test_evaluation_during_training_changes_nothing_else(tmp_path):

@@ -14,7 +14,7 @@ from pathlib import Path
 import torch
 
 from bridgecraft.agents.policy import BlueprintPolicy, PolicyConfig
-from bridgecraft.config import SceneConfig, TaskConfig
+from bridgecraft.config import SceneConfig, TaskConfig, with_paper_reward
 from bridgecraft.env.observation import OBJECT_DIM
 
 FORMAT_VERSION = 1
@@ -54,7 +54,8 @@ def load_policy(path: str | Path, num_y: int | None = None, num_z: int | None = 
 
 def load_policy_and_tasks(path: str | Path) -> tuple[BlueprintPolicy, SceneConfig, TaskConfig]:
     """The policy and the scene and task it was trained on (defaults if the file does not
-    say)."""
+    say), the task with the paper's reward: a policy trained on a shaped reward is judged by
+    the paper's."""
     return policy_and_tasks(load(path), path)
 
 
@@ -64,7 +65,8 @@ def policy_and_tasks(payload: dict, path) -> tuple[BlueprintPolicy, SceneConfig,
 
     saved = run_facts(payload)["train_config"]
     config = TrainConfig.from_dict(saved) if saved else TrainConfig()
-    return _policy_from(payload, path), config.scene_config(), config.task_config()
+    return (_policy_from(payload, path), config.scene_config(),
+            with_paper_reward(config.task_config()))
 
 
 RUN_FACTS = ("train_config", "iteration", "env_steps", "wall_clock_s")

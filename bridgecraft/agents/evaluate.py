@@ -4,8 +4,10 @@ Every case runs the full horizon; an episode succeeds when a bridge stands at it
 Metrics: success rate, also by bridge size (the oracle's minimum number of blocks for the
 gap); mean blocks in the valley at the end; over solved cases, the excess over the oracle's
 minimum for that gap, the share built with at most that many (the oracle's design is not
-always the minimum: the policy builds some with fewer), and the flatness term R_flat; and the
-two emergent behaviours the paper shows, as rates per episode:
+always the minimum: the policy builds some with fewer), how many blocks were used for each
+bridge size, the flatness term R_flat, the deck's total height variation in metres and the
+share of decks flat within the paper's tolerance d (whatever reward the policy was trained
+with); and the two emergent behaviours the paper shows, as rates per episode:
 *corrections* (a block already standing in the valley is placed again somewhere else in the
 valley) and *removals* (a block in the valley is sent back to staging by a reset action).
 """
@@ -45,7 +47,8 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
                 else:
                     record["corrections"] += 1
             record.update(success=info["success"], blocks_used=info["blocks_used"],
-                          flatness=info["reward_terms"]["flatness"])
+                          flatness=info["reward_terms"]["flatness"],
+                          roughness_m=env.sim.roughness())
             next_obs.append(observation)
         obs = np.stack(next_obs)
     for record in records:
@@ -66,8 +69,19 @@ def success_by_min_blocks(records: list[dict]) -> dict[str, dict]:
             for key, values in groups.items()}
 
 
+def blocks_used_by_min_blocks(records: list[dict]) -> dict[str, dict[str, int]]:
+    """{the oracle's minimum: {blocks used: solved episodes}}, over solved episodes."""
+    counts: dict[str, dict[str, int]] = {}
+    for record in sorted(records, key=lambda r: (r["min_blocks"] or 0, r["blocks_used"])):
+        if record["success"] and record["min_blocks"] is not None:
+            row = counts.setdefault(str(record["min_blocks"]), {})
+            row[str(record["blocks_used"])] = row.get(str(record["blocks_used"]), 0) + 1
+    return counts
+
+
 def summarise(records: list[dict]) -> dict:
     solved = [r for r in records if r["success"]]
+    paper_tolerance = TaskConfig().flat_tolerance  # d of the paper's reward
     excess = [r["blocks_used"] - r["min_blocks"] for r in solved if r["min_blocks"] is not None]
     return {
         "episodes": len(records),
@@ -76,7 +90,11 @@ def summarise(records: list[dict]) -> dict:
         "mean_blocks_used": float(np.mean([r["blocks_used"] for r in records])),
         "mean_excess_blocks": float(np.mean(excess)) if excess else None,
         "minimal_material_rate": float(np.mean([e <= 0 for e in excess])) if excess else None,
+        "blocks_used_by_min_blocks": blocks_used_by_min_blocks(records),
         "mean_flatness": float(np.mean([r["flatness"] for r in solved])) if solved else None,
+        "mean_roughness_m": float(np.mean([r["roughness_m"] for r in solved])) if solved else None,
+        "flat_deck_rate": (float(np.mean([r["roughness_m"] < paper_tolerance for r in solved]))
+                           if solved else None),
         "mean_return": float(np.mean([r["return"] for r in records])),
         "correction_rate": float(np.mean([r["corrections"] > 0 for r in records])),
         "removal_rate": float(np.mean([r["removals"] > 0 for r in records])),

@@ -33,6 +33,7 @@ from bridgecraft.agents.ppg import PPG
 from bridgecraft.agents.ppo import PPO
 from bridgecraft.agents.rollout import ParallelEnvs, collect, compute_gae
 from bridgecraft.agents.train_config import TrainConfig
+from bridgecraft.config import with_paper_reward
 
 CHECKPOINT, MODEL, CONFIG, PROGRESS = "checkpoint.pt", "model.pt", "config.json", "progress.csv"
 SNAPSHOTS = "snapshots"
@@ -238,16 +239,19 @@ def _branch_source(config: TrainConfig, snapshot: Path) -> dict:
 
 
 def _evaluate_hard(policy: BlueprintPolicy, config: TrainConfig, threads: int) -> dict:
-    """Deterministic success and return on the fixed hard cases, in their own environments
-    and under a forked torch RNG: the training run goes on exactly as without it."""
+    """Deterministic success and return (under the paper's reward, whatever the run's) on the
+    fixed hard cases, in their own environments and under a forked torch RNG: the training
+    run goes on exactly as without it."""
     start = time.perf_counter()
     with torch.random.fork_rng():
         torch.set_num_threads(threads)
-        figures = evaluate(policy, config.scene_config(), config.task_config(), cases="hard",
-                           episodes=config.eval_episodes)
+        figures = evaluate(policy, config.scene_config(), with_paper_reward(config.task_config()),
+                           cases="hard", episodes=config.eval_episodes)
     return {"eval_hard_success": figures["success_rate"],
             "eval_mean_return": figures["mean_return"],
             "eval_mean_blocks_used": figures["mean_blocks_used"],
+            "eval_minimal_material_rate": figures["minimal_material_rate"],
+            "eval_flat_deck_rate": figures["flat_deck_rate"],
             "eval_s": round(time.perf_counter() - start, 2)}
 
 

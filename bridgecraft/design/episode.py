@@ -49,6 +49,7 @@ class DesignOutcome:
     flatness: float  # R_flat of the final state: d - total height variation, 0 if not built
     roughness_m: float  # total height variation of the skyline over the gap
     reward: float  # the episode's return
+    final_step_reward: float  # the last step's reward: what each further step would earn
     instructions: list[Instruction]
     settle_steps: int
     frames: list[np.ndarray] = field(default_factory=list, repr=False)
@@ -58,7 +59,8 @@ class DesignOutcome:
             "width": self.width, "center": self.center, "designer": self.designer,
             "success": self.success, "blocks_used": self.blocks_used,
             "flatness": self.flatness, "roughness_m": self.roughness_m, "reward": self.reward,
-            "steps": len(self.instructions), "settle_steps": self.settle_steps,
+            "final_step_reward": self.final_step_reward, "steps": len(self.instructions),
+            "settle_steps": self.settle_steps,
             "instructions": [i.to_dict() for i in self.instructions],
         }
 
@@ -79,7 +81,8 @@ def run_design(width: float, designer: Designer, center: float = 0.0, seed: int 
         designer.start(env)
         frames = [env.render()] if record else []
         instructions, total_reward, settle_steps = [], 0.0, 0
-        info = {"success": False, "blocks_used": 0, "reward_terms": {"flatness": 0.0}}
+        info = {"success": False, "blocks_used": 0,
+                "reward_terms": {"flatness": 0.0, "total": 0.0}}
         for _ in range(env.task.horizon):
             action = designer.act(observation)
             if action is None:
@@ -96,7 +99,9 @@ def run_design(width: float, designer: Designer, center: float = 0.0, seed: int 
             width=width, center=center, designer=designer.name,
             success=bool(env.sim.is_success()), blocks_used=int(env.sim.active.sum()),
             flatness=float(info["reward_terms"]["flatness"]), roughness_m=env.sim.roughness(),
-            reward=float(total_reward), instructions=instructions, settle_steps=settle_steps,
+            reward=float(total_reward),
+            final_step_reward=float(info["reward_terms"]["total"]),
+            instructions=instructions, settle_steps=settle_steps,
             frames=frames)
     finally:
         env.close()
