@@ -47,11 +47,11 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
                 else:
                     record["corrections"] += 1
             record.update(success=info["success"], blocks_used=info["blocks_used"],
-                          flatness=info["reward_terms"]["flatness"],
-                          roughness_m=env.sim.roughness())
+                          flatness=info["reward_terms"]["flatness"])
             next_obs.append(observation)
         obs = np.stack(next_obs)
-    for record in records:
+    for env, record in zip(envs, records):
+        record["roughness_m"] = env.sim.roughness()  # of the final state
         try:
             record["min_blocks"] = min_blocks(record["gap"], record["center"], scene, task)
         except DesignError:
