@@ -33,7 +33,6 @@ from bridgecraft.agents.ppg import PPG
 from bridgecraft.agents.ppo import PPO
 from bridgecraft.agents.rollout import ParallelEnvs, collect, compute_gae
 from bridgecraft.agents.train_config import TrainConfig
-from bridgecraft.config import with_paper_reward
 
 CHECKPOINT, MODEL, CONFIG, PROGRESS = "checkpoint.pt", "model.pt", "config.json", "progress.csv"
 SNAPSHOTS = "snapshots"
@@ -245,8 +244,8 @@ def _evaluate_hard(policy: BlueprintPolicy, config: TrainConfig, threads: int) -
     start = time.perf_counter()
     with torch.random.fork_rng():
         torch.set_num_threads(threads)
-        figures = evaluate(policy, config.scene_config(), with_paper_reward(config.task_config()),
-                           cases="hard", episodes=config.eval_episodes)
+        figures = evaluate(policy, config.scene_config(), config.task_config(), cases="hard",
+                           episodes=config.eval_episodes)
     return {"eval_hard_success": figures["success_rate"],
             "eval_mean_return": figures["mean_return"],
             "eval_mean_blocks_used": figures["mean_blocks_used"],
