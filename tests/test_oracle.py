@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from bridgecraft.blueprint import Instruction
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design import DesignError, design, min_blocks
 from bridgecraft.env import BridgeEnv
@@ -67,3 +68,18 @@ def test_oracle_sweep_fast_subset():
 def test_oracle_sweep_500_widths():
     failures = sweep(500, seed=0)
     assert len(failures) <= 5, failures  # >= 99 % success
+
+
+def test_oracle_is_minimal_among_flat_bridges_only():
+    """A ramp passes the paper's success test too: on a 5-block gap, a T with one block tilted
+    from each cliff onto the deck stands with 4 (docs/RESULTS.md, scripts/ramp_bridges.py)."""
+    env = BridgeEnv()
+    gap = 0.30
+    assert min_blocks(gap, 0.0, env.scene, env.task) == 5
+    env.reset(seed=0, options={"gap": gap, "center": 0.0})
+    ramp_bridge = [Instruction(0, 0.0, 0.06, 90.0), Instruction(1, 0.0, 0.145, 0.0),
+                   Instruction(2, -0.12, 0.16, 15.0), Instruction(3, 0.12, 0.16, -15.0)]
+    for instruction in ramp_bridge:
+        info = env.step(env.encode(instruction))[4]
+    assert info["success"] and info["blocks_used"] == 4
+    assert info["reward_terms"]["flatness"] == 0.0  # a ramp, not a flat deck
