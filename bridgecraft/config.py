@@ -162,9 +162,11 @@ class ActionGrid:
         return index
 
 
-# The TaskConfig fields that only weigh the reward: a training run branched from another's
-# snapshot may change them (the restored episodes do not depend on them).
+# The TaskConfig fields that shape training but not the paper's MDP: the reward's weights and
+# the block budget. A training run branched from another's snapshot may change them (the
+# restored episodes do not depend on them), and every evaluation resets them (`paper_mdp`).
 REWARD_FIELDS = ("c_cons", "c_succ", "c_flat", "c_mat", "flat_tolerance")
+TRAINING_ONLY_FIELDS = (*REWARD_FIELDS, "block_budget_prob")
 
 
 @dataclass(frozen=True)
@@ -193,6 +195,12 @@ class TaskConfig:
     c_mat: float = 0.1
     flat_tolerance: float = 0.1  # d: tolerated total height variation of the deck (metres)
 
+    # A training curriculum of ours, not the paper's (0: its MDP): with this probability an
+    # episode offers only as many blocks as the oracle's design for its gap needs; the others
+    # stay in staging, marked unavailable in the observation. It makes designs that need
+    # more blocks fail, so that the policy must search for cheaper ones.
+    block_budget_prob: float = 0.0
+
     reset_token: float = -1.0  # fills the 12 configuration entries of a block in reset state
 
     y_grid: ActionGrid = field(default_factory=lambda: ActionGrid(-0.35, 0.005, 141))
@@ -207,6 +215,9 @@ class TaskConfig:
             raise ValueError(f"TaskConfig.hard_gap must be in [{self.min_gap}, {self.max_gap}), "
                              f"got {self.hard_gap}")
         check_probability(self.hard_case_prob)
+        if not 0.0 <= self.block_budget_prob <= 1.0:
+            raise ValueError("TaskConfig.block_budget_prob must be in [0, 1], got "
+                             f"{self.block_budget_prob}")
         if self.horizon < 1:
             raise ValueError(f"TaskConfig.horizon must be >= 1, got {self.horizon}")
         if self.center_shift < 0:
@@ -229,7 +240,8 @@ def override(config, **changes):
     return replace(config, **changes)
 
 
-def with_paper_reward(task: TaskConfig) -> TaskConfig:
-    """`task` with the paper's reward weights (TaskConfig's defaults of REWARD_FIELDS)."""
+def paper_mdp(task: TaskConfig) -> TaskConfig:
+    """`task` as the paper's MDP: TaskConfig's defaults of TRAINING_ONLY_FIELDS (its reward
+    weights, no block budget), what every evaluation judges a policy by."""
     paper = TaskConfig()
-    return replace(task, **{name: getattr(paper, name) for name in REWARD_FIELDS})
+    return replace(task, **{name: getattr(paper, name) for name in TRAINING_ONLY_FIELDS})

@@ -141,6 +141,23 @@ def test_any_number_of_objects_with_padding():
     assert policy.act(many)[0].shape == (2, 4)
 
 
+def test_blocks_outside_the_budget_are_left_out_like_padding():
+    torch.manual_seed(0)
+    policy = BlueprintPolicy(PolicyConfig(141, 61, 13, autoregressive=True))
+    env = BridgeEnv()
+    budgeted = torch.from_numpy(env.reset(seed=0, options={"gap": 0.30,
+                                                           "blocks_available": 5})[0])[None]
+    # The same scene without the two unavailable tokens: blocks 0-4 and the cliffs.
+    without = torch.cat([budgeted[:, :5], budgeted[:, 7:]], dim=1)
+    d1, v1, _ = policy(budgeted)
+    d2, v2, _ = policy(without)
+    torch.testing.assert_close(v1, v2)
+    torch.testing.assert_close(d1.object_log_probs[:, :5], d2.object_log_probs[:, :5])
+    assert d1.object_probs[:, 5:].max().item() == 0.0
+    for bins1, bins2 in zip(d1.bin_log_probs, d2.bin_log_probs):
+        torch.testing.assert_close(bins1[:, :5], bins2[:, :5])
+
+
 def test_wrong_token_size_is_refused():
     policy = BlueprintPolicy(SMALL)
     with pytest.raises(ValueError, match="13 features; this policy was built for 14"):

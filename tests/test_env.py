@@ -8,10 +8,16 @@ from gymnasium.utils.env_checker import check_env
 import bridgecraft
 from bridgecraft.bench.env_speed import random_action
 from bridgecraft.blueprint import Instruction
-from bridgecraft.config import ActionGrid, SceneConfig, TaskConfig, with_paper_reward
-from bridgecraft.design import design
+from bridgecraft.config import ActionGrid, SceneConfig, TaskConfig, paper_mdp
+from bridgecraft.design import design, min_blocks
 from bridgecraft.env import BridgeEnv, case_set
-from bridgecraft.env.observation import CLIFF_TYPE, OBJECT_DIM, quat_to_euler
+from bridgecraft.env.observation import (
+    BLOCK_TYPE,
+    CLIFF_TYPE,
+    OBJECT_DIM,
+    UNAVAILABLE_TYPE,
+    quat_to_euler,
+)
 from bridgecraft.env.reward import reward_terms
 
 
@@ -90,11 +96,46 @@ def test_reward_hand_computed():
     assert partial.flatness == 0 and partial.material == 0 and partial.success == 0
     rough = reward_terms(covered, np.array([0.17, 0.3, 0.17, 0.3]), 3, 7, task)
     assert rough.flatness == 0.0  # variation 0.39 > d
-    # A shaped task tolerates more; with_paper_reward puts the paper's weights back.
+    # A shaped task tolerates more; paper_mdp puts the paper's weights back.
     shaped = TaskConfig(flat_tolerance=0.5, c_mat=1.0, horizon=20)
     assert reward_terms(covered, np.array([0.17, 0.3, 0.17, 0.3]), 3, 7,
                         shaped).flatness == pytest.approx(0.11)
-    assert with_paper_reward(shaped) == TaskConfig(horizon=20)
+    assert paper_mdp(shaped) == TaskConfig(horizon=20)
+
+
+def test_block_budget():
+    env = BridgeEnv()
+    obs, _ = env.reset(seed=0, options={"gap": 0.30, "blocks_available": 5})
+    assert env.blocks_available == 5
+    assert (obs[:5, 12] == BLOCK_TYPE).all() and (obs[5:7, 12] == UNAVAILABLE_TYPE).all()
+    assert (obs[7:, 12] == CLIFF_TYPE).all()
+    with pytest.raises(ValueError, match="block 5 is not available in this episode: its "
+                                         "budget is blocks 0 to 4"):
+        env.step(env.encode(Instruction(5, 0.0, 0.2, 0.0)))
+    with pytest.raises(ValueError, match=r"blocks_available must be in \[1, 7\], got 0"):
+        env.reset(options={"blocks_available": 0})
+    state = env.get_state()  # the budget is part of the episode's state
+    fresh = BridgeEnv()
+    fresh.set_state(state)
+    assert fresh.blocks_available == 5
+    np.testing.assert_array_equal(fresh.current_observation(), obs)
+    del state["blocks_available"]  # a state saved before budgets existed: all blocks
+    fresh.set_state(state)
+    assert fresh.blocks_available == 7
+    # Drawn: always the oracle's count at probability 1, never at the paper's 0.
+    always = BridgeEnv(task=TaskConfig(block_budget_prob=1.0))
+    for seed in range(5):
+        always.reset(seed=seed)
+        case = always.case
+        assert always.blocks_available == min_blocks(case.gap, case.center, always.scene,
+                                                     always.task)
+    never = BridgeEnv()
+    for seed in range(5):
+        never.reset(seed=seed)
+        assert never.blocks_available == 7
+    with pytest.raises(ValueError, match=r"block_budget_prob must be in \[0, 1\], got 1.5"):
+        TaskConfig(block_budget_prob=1.5)
+    assert paper_mdp(TaskConfig(block_budget_prob=0.5)) == TaskConfig()
 
 
 def test_step_reward_matches_info_terms_for_a_built_bridge():

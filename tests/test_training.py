@@ -132,12 +132,13 @@ def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path):
     with pytest.raises(ValueError, match="feature_dim: 64 -> 32"):
         train(TrainConfig(**{**TINY, "feature_dim": 32}), tmp_path / "wider", progress=False,
               max_iterations=3, branch_from=straight / "snapshots" / "checkpoint_0002.pt")
-    # The reward's weights may change (a shaped fine-tune); the rest of the task may not.
-    shaped = TrainConfig(**{**TINY, "task": {"flat_tolerance": 0.3}})
+    # The reward's weights and the block budget may change (a shaped fine-tune); the rest of
+    # the task may not.
+    shaped = TrainConfig(**{**TINY, "task": {"flat_tolerance": 0.3, "block_budget_prob": 0.5}})
     train(shaped, tmp_path / "shaped", progress=False, max_iterations=3,
           branch_from=straight / "snapshots" / "checkpoint_0002.pt")
     assert TrainConfig.load(tmp_path / "shaped" / "config.json").task_config().flat_tolerance == 0.3
-    # ... and is judged by the paper's reward.
+    # ... and is judged in the paper's MDP.
     assert load_policy_and_tasks(tmp_path / "shaped" / "checkpoint.pt")[2] == TaskConfig()
     with pytest.raises(ValueError, match="task: {} -> {'horizon': 20}"):
         train(TrainConfig(**{**TINY, "task": {"horizon": 20}}), tmp_path / "shorter",

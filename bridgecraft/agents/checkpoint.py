@@ -14,7 +14,7 @@ from pathlib import Path
 import torch
 
 from bridgecraft.agents.policy import BlueprintPolicy, PolicyConfig
-from bridgecraft.config import SceneConfig, TaskConfig, with_paper_reward
+from bridgecraft.config import SceneConfig, TaskConfig, paper_mdp
 from bridgecraft.env.observation import OBJECT_DIM
 
 FORMAT_VERSION = 1
@@ -66,7 +66,7 @@ def policy_and_tasks(payload: dict, path) -> tuple[BlueprintPolicy, SceneConfig,
     saved = run_facts(payload)["train_config"]
     config = TrainConfig.from_dict(saved) if saved else TrainConfig()
     return (_policy_from(payload, path), config.scene_config(),
-            with_paper_reward(config.task_config()))
+            paper_mdp(config.task_config()))
 
 
 RUN_FACTS = ("train_config", "iteration", "env_steps", "wall_clock_s")

@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from bridgecraft.agents.policy import BlueprintPolicy
-from bridgecraft.config import SceneConfig, TaskConfig, with_paper_reward
+from bridgecraft.config import SceneConfig, TaskConfig, paper_mdp
 from bridgecraft.design import DesignError, min_blocks
 from bridgecraft.env import BridgeEnv, case_set
 from bridgecraft.env.tasks import EVAL_EPISODES, Case
@@ -106,7 +106,7 @@ def evaluate(policy: BlueprintPolicy, scene: SceneConfig | None = None,
              episodes: int = EVAL_EPISODES,
              seed: int = 0, deterministic: bool = True) -> dict:
     scene = scene if scene is not None else SceneConfig()
-    task = with_paper_reward(task if task is not None else TaskConfig())  # whatever it trained on
+    task = paper_mdp(task if task is not None else TaskConfig())  # whatever it trained on
     chosen = case_set(episodes, seed, scene, task, cases)
     summary = summarise(run_episodes(policy, chosen, scene, task, deterministic, seed))
     return {"cases": cases, "seed": seed, "deterministic": deterministic, **summary}

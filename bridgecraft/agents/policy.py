@@ -5,11 +5,12 @@ paper's metres) -> two-layer MLP embedding -> `n_attention` attention blocks (q,
 linear, scaled dot-product attention over the valid tokens, output linear, residual,
 feed-forward) -> features (B, M, feature_dim).
 
-Policy head (the paper's): branch 1 turns each token into an object logit (cliffs and padding
-masked); branch 2 concatenates the features with branch 1's probabilities, pools them into one
-vector with an attention whose query is trained, and MLPs give categorical distributions over
-the y, z and angle bins. With `autoregressive=True` the bin MLPs also see the features of the
-*chosen* block, so where to put a block can depend on which block it is.
+Policy head (the paper's): branch 1 turns each token into an object logit (cliffs, padding and
+blocks outside a block budget masked); branch 2 concatenates the features with branch 1's
+probabilities, pools them into one vector with an attention whose query is trained, and MLPs
+give categorical distributions over the y, z and angle bins. With `autoregressive=True` the
+bin MLPs also see the features of the *chosen* block, so where to put a block can depend on
+which block it is.
 
 Value head: mean of the valid tokens' features -> two-layer MLP -> value.
 
@@ -27,7 +28,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from bridgecraft.env.observation import CLIFF_TYPE, LINEAR_VELOCITY, OBJECT_DIM, POSITION
+from bridgecraft.env import observation as tokens
 
 TYPE_COLUMN = 12
 MASKED_LOGIT = -1e9  # finite, so that masked entries give 0 probability and no NaN
@@ -48,7 +49,7 @@ class PolicyConfig:
     # block's reset token is scaled with them (-20 there, -1 in its angles): still a value
     # no block in the valley has, which is all the token needs.
     length_scale: float = 1.0
-    object_dim: int = OBJECT_DIM
+    object_dim: int = tokens.OBJECT_DIM
 
     def __post_init__(self) -> None:
         if self.arch not in ("shared", "dual"):
@@ -96,7 +97,7 @@ class Extractor(nn.Module):
         self.blocks = nn.ModuleList(AttentionBlock(dim) for _ in range(config.n_attention))
         scale = torch.ones(config.object_dim)
         if config.length_scale != 1.0:
-            scale[POSITION] = scale[LINEAR_VELOCITY] = config.length_scale
+            scale[tokens.POSITION] = scale[tokens.LINEAR_VELOCITY] = config.length_scale
         # Not saved in state dicts: it follows from the config, and older files lack it.
         self.register_buffer("input_scale", scale, persistent=False)
 
@@ -241,7 +242,9 @@ class BlueprintPolicy(nn.Module):
                              f"was built for {self.config.object_dim}")
         if valid is None:
             valid = torch.ones(obs.shape[:2], dtype=torch.bool, device=obs.device)
-        selectable = valid & (obs[..., TYPE_COLUMN] != CLIFF_TYPE)
+        # Blocks outside an episode's block budget are left out like padding.
+        valid = valid & (obs[..., TYPE_COLUMN] != tokens.UNAVAILABLE_TYPE)
+        selectable = valid & (obs[..., TYPE_COLUMN] != tokens.CLIFF_TYPE)
         return valid, selectable
 
     def forward(self, obs: torch.Tensor, valid: torch.Tensor | None = None):

@@ -12,13 +12,13 @@ from pathlib import Path
 from typing import Literal
 
 from bridgecraft.agents.curriculum import CurriculumConfig
-from bridgecraft.config import REWARD_FIELDS, SceneConfig, TaskConfig, override
+from bridgecraft.config import TRAINING_ONLY_FIELDS, SceneConfig, TaskConfig, override
 from bridgecraft.env.tasks import EVAL_EPISODES
 
 # What a branched run may not change (`TrainConfig.check_branch_of`): the networks, the
 # algorithm's state and the environments' are restored as they were.
 # lr and adam_eps are restored with the optimisers' state, so they stay too. Of `task`, the
-# reward's weights (REWARD_FIELDS) may change.
+# reward's weights and the block budget (TRAINING_ONLY_FIELDS) may change.
 BRANCH_FIXED = ("algo", "arch", "autoregressive", "feature_dim", "n_attention", "num_envs",
                 "n_steps", "length_scale", "lr", "adam_eps", "seed", "scene", "task")
 
@@ -108,14 +108,14 @@ class TrainConfig:
         def fixed(config: TrainConfig, name: str):
             value = getattr(config, name)
             if name == "task":
-                value = {k: v for k, v in value.items() if k not in REWARD_FIELDS}
+                value = {k: v for k, v in value.items() if k not in TRAINING_ONLY_FIELDS}
             return value
 
         changed = [f"{name}: {fixed(source, name)!r} -> {fixed(self, name)!r}"
                    for name in BRANCH_FIXED if fixed(self, name) != fixed(source, name)]
         if changed:
             raise ValueError(f"a branch keeps {', '.join(BRANCH_FIXED)} (of task, all but "
-                             f"{', '.join(REWARD_FIELDS)}) of the run it branches from; "
+                             f"{', '.join(TRAINING_ONLY_FIELDS)}) of the run it branches from; "
                              f"changed: {'; '.join(changed)}")
 
     @property

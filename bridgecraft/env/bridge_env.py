@@ -9,6 +9,10 @@
   `terminate_on_success` to end them at the first success instead.
 - Gap: a hard case with probability `hard_case_prob` (settable at run time by a curriculum,
   also through a vector env's `set_attr`), otherwise uniform on the task space.
+- Block budget (ours, for training; off in the paper's MDP): with probability
+  `TaskConfig.block_budget_prob`, or by `reset(options={"blocks_available": k})`, only
+  blocks 0 .. k - 1 may be placed, k being the oracle's count for the gap; the others stay in
+  staging, typed unavailable in the observation, and an action that picks one is refused.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import numpy as np
 
 from bridgecraft.blueprint import Instruction
 from bridgecraft.config import SceneConfig, TaskConfig, check_probability
+from bridgecraft.design import DesignError, min_blocks
 from bridgecraft.env.actions import ActionCodec
 from bridgecraft.env.observation import OBJECT_DIM, observe
 from bridgecraft.env.reward import reward_terms
@@ -45,6 +50,7 @@ class BridgeEnv(gym.Env):
         self.sim = BridgeSim(self.scene)
         self.case = Case(self.sim.gap, self.sim.center)
         self.step_count = 0
+        self.blocks_available = self.scene.num_blocks
         self._renderer = None
 
     @property
@@ -56,9 +62,11 @@ class BridgeEnv(gym.Env):
         self._hard_case_prob = check_probability(value)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Options: `gap` and `center` fix the case (otherwise sampled); `hard_case_prob`."""
-        super().reset(seed=seed)
+        """Options: `gap` and `center` fix the case (otherwise sampled); `hard_case_prob`;
+        `blocks_available` fixes the block budget (otherwise drawn, see the module's doc)."""
         options = options or {}
+        requested_budget = self._check_budget(options.get("blocks_available"))  # before any change
+        super().reset(seed=seed)
         if "hard_case_prob" in options:
             self.hard_case_prob = options["hard_case_prob"]
         case = sample_case(self.np_random, self.scene, self.task, self.hard_case_prob)
@@ -70,11 +78,15 @@ class BridgeEnv(gym.Env):
         # The simulator's seed draws per-block friction when SceneConfig.friction_noise > 0.
         self.sim.reset(case.gap, case.center, seed=int(self.np_random.integers(2**31)))
         self.step_count = 0
+        self.blocks_available = self._block_budget(requested_budget)
         return self.current_observation(), {"gap": case.gap, "center": case.center,
                                      "hard": case.is_hard(self.scene, self.task)}
 
     def step(self, action):
         instruction = self.codec.decode(action)
+        if instruction.block >= self.blocks_available:
+            raise ValueError(f"block {instruction.block} is not available in this episode: "
+                             f"its budget is blocks 0 to {self.blocks_available - 1}")
         result = self.sim.place(instruction.block, instruction.y, instruction.z,
                                 instruction.angle)
         self.step_count += 1
@@ -102,7 +114,7 @@ class BridgeEnv(gym.Env):
     def get_state(self) -> dict:
         """The episode in progress, for exact resumption (plain Python types)."""
         return {"sim": self.sim.get_state(), "step_count": self.step_count,
-                "hard_case_prob": self.hard_case_prob,
+                "hard_case_prob": self.hard_case_prob, "blocks_available": self.blocks_available,
                 "rng": self.np_random.bit_generator.state}
 
     def set_state(self, state: dict) -> None:
@@ -110,6 +122,8 @@ class BridgeEnv(gym.Env):
         self.case = Case(self.sim.gap, self.sim.center)
         self.step_count = state["step_count"]
         self.hard_case_prob = state["hard_case_prob"]
+        # States saved before the block budget existed had every block available.
+        self.blocks_available = state.get("blocks_available", self.scene.num_blocks)
         self.np_random.bit_generator.state = state["rng"]
 
     def encode(self, instruction: Instruction) -> np.ndarray:
@@ -133,4 +147,26 @@ class BridgeEnv(gym.Env):
             self._renderer = None
 
     def current_observation(self) -> np.ndarray:
-        return observe(self.sim, self.step_count, self.task.horizon, self.task.reset_token)
+        return observe(self.sim, self.step_count, self.task.horizon, self.task.reset_token,
+                       self.blocks_available)
+
+    def _check_budget(self, requested) -> int | None:
+        if requested is not None and not 1 <= requested <= self.scene.num_blocks:
+            raise ValueError(f"blocks_available must be in [1, {self.scene.num_blocks}], got "
+                             f"{requested}")
+        return None if requested is None else int(requested)
+
+    def _block_budget(self, requested: int | None) -> int:
+        """Blocks this episode may place: `requested`, else the oracle's count with
+        probability block_budget_prob (drawn only when it is > 0, so that runs without a
+        budget keep the paper's random stream), else all."""
+        num_blocks = self.scene.num_blocks
+        if requested is not None:
+            return requested
+        prob = self.task.block_budget_prob
+        if prob == 0.0 or self.np_random.random() >= prob:
+            return num_blocks
+        try:
+            return min_blocks(self.case.gap, self.case.center, self.scene, self.task)
+        except DesignError:  # no oracle design for this scene: no budget
+            return num_blocks

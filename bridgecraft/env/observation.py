@@ -3,6 +3,8 @@
 Token layout: position (3), Euler angles xyz (3), linear velocity (3), angular velocity (3),
 object type (1: 0 block, 1 cliff), time t / T (1). Blocks in the reset state have their first
 12 entries replaced by the reset token. Blocks come first, then the left and right cliff.
+In an episode with a block budget (`TaskConfig.block_budget_prob`, ours, not the paper's),
+the blocks beyond it stay in staging and have type 2: the policy leaves them out.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ OBJECT_DIM = 14
 CONFIG_DIM = 12  # entries hidden by the reset token
 POSITION, LINEAR_VELOCITY = slice(0, 3), slice(6, 9)  # the token's entries in metres (per s)
 ANGULAR_VELOCITY = slice(9, 12)
-BLOCK_TYPE, CLIFF_TYPE = 0.0, 1.0
+BLOCK_TYPE, CLIFF_TYPE, UNAVAILABLE_TYPE = 0.0, 1.0, 2.0
 
 
 def quat_to_euler(quat: np.ndarray) -> np.ndarray:
@@ -27,7 +29,9 @@ def quat_to_euler(quat: np.ndarray) -> np.ndarray:
     return np.stack([roll, pitch, yaw], axis=1)
 
 
-def observe(sim: BridgeSim, step: int, horizon: int, reset_token: float) -> np.ndarray:
+def observe(sim: BridgeSim, step: int, horizon: int, reset_token: float,
+            available: int | None = None) -> np.ndarray:
+    """`available`: blocks 0 .. available - 1 may be placed (None: all)."""
     num_blocks = sim.config.num_blocks
     obs = np.zeros((num_blocks + 2, OBJECT_DIM), dtype=np.float32)
     poses = sim.block_poses()
@@ -38,6 +42,8 @@ def observe(sim: BridgeSim, step: int, horizon: int, reset_token: float) -> np.n
     obs[:num_blocks, ANGULAR_VELOCITY] = velocities[:, 3:]
     obs[:num_blocks][~sim.active, :CONFIG_DIM] = reset_token
     obs[:num_blocks, 12] = BLOCK_TYPE
+    if available is not None:
+        obs[available:num_blocks, 12] = UNAVAILABLE_TYPE
     obs[num_blocks:, POSITION] = sim.cliff_positions()
     obs[num_blocks:, 12] = CLIFF_TYPE
     obs[:, 13] = step / horizon
