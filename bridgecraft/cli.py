@@ -108,6 +108,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--episodes", type=int, default=EVAL_EPISODES)
     evaluate.add_argument("--seed", type=int, default=0)
     evaluate.add_argument("--stochastic", action="store_true")
+    evaluate.add_argument("--oracle-budget", action="store_true",
+                          help="offer each case only the oracle's number of blocks (a "
+                          "diagnostic of material, not the paper's test)")
     evaluate.add_argument("--json", action="store_true")
 
     ablation = commands.add_parser("ablation", help="the paper's Table I: train its five "
@@ -392,7 +395,8 @@ def _evaluate(args) -> int:
     try:
         policy, scene, task = load_policy_and_tasks(args.checkpoint)
         figures = evaluate(policy, scene, task, cases=args.cases, episodes=args.episodes,
-                           seed=args.seed, deterministic=not args.stochastic)
+                           seed=args.seed, deterministic=not args.stochastic,
+                           oracle_budget=args.oracle_budget)
     except ValueError as error:
         raise BadInput(str(error)) from None
     figures["checkpoint"] = str(args.checkpoint)

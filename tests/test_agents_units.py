@@ -220,6 +220,22 @@ def test_length_scale_multiplies_positions_and_velocities_only():
         PolicyConfig(141, 61, 13, length_scale=0.0)
 
 
+def test_evaluation_under_the_oracles_block_budget():
+    from bridgecraft.agents.evaluate import run_episodes
+    from bridgecraft.config import SceneConfig, TaskConfig
+    from bridgecraft.env import case_set
+
+    torch.manual_seed(0)
+    policy = BlueprintPolicy(PolicyConfig(141, 61, 13))
+    # Narrow gaps, where the oracle needs 1 or 3 blocks and random placements pile up more.
+    scene, task = SceneConfig(), TaskConfig(horizon=12, max_gap=1.0, hard_gap=0.9)
+    cases = case_set(6, 0, scene, task, "all")
+    records = run_episodes(policy, cases, scene, task, deterministic=False, oracle_budget=True)
+    assert all(r["blocks_used"] <= r["min_blocks"] for r in records)
+    unbudgeted = run_episodes(policy, cases, scene, task, deterministic=False)
+    assert any(r["blocks_used"] > r["min_blocks"] for r in unbudgeted)  # the budget bound
+
+
 def test_evaluation_summary_numbers():
     from bridgecraft.agents.evaluate import summarise
 

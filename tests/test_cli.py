@@ -94,7 +94,10 @@ def test_demo_designs_three_and_builds_one(tmp_path, capsys):
     out = capsys.readouterr().out
     designs = [line for line in out.splitlines() if line.startswith("width")]
     assert sum("policy:" in line for line in designs) == 3
-    assert out.count("built with") + out.count("FAILED with") == 3 + out.count("the oracle's:")
+    # One design line per width, and one more for each oracle design shown beside a policy's
+    # that does not stand (the arm's fallback to the oracle's design prints no design line).
+    fallbacks = out.count("the policy's bridge does not stand; the oracle's:")
+    assert out.count("built with") + out.count("FAILED with") == 3 + fallbacks
     assert "BUILT by the arm" in out
 
 

@@ -10,6 +10,7 @@ share of decks flat within the paper's tolerance d (whatever reward the policy w
 with); and the two emergent behaviours the paper shows, as rates per episode:
 *corrections* (a block already standing in the valley is placed again somewhere else in the
 valley) and *removals* (a block in the valley is sent back to staging by a reset action).
+A diagnostic option offers each case only the oracle's number of blocks.
 """
 
 from __future__ import annotations
@@ -25,14 +26,22 @@ from bridgecraft.env.tasks import EVAL_EPISODES, Case
 
 
 def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
-                 task: TaskConfig, deterministic: bool = True, seed: int = 0) -> list[dict]:
-    """All cases in lockstep, the policy batched over them."""
+                 task: TaskConfig, deterministic: bool = True, seed: int = 0,
+                 oracle_budget: bool = False) -> list[dict]:
+    """All cases in lockstep, the policy batched over them. With `oracle_budget`, each case
+    offers only the oracle's number of blocks (all where the oracle has no design)."""
     torch.manual_seed(seed)
+    minimum = [_min_blocks_or_none(c, scene, task) for c in cases]
     envs = [BridgeEnv(scene, task) for _ in cases]
-    obs = np.stack([env.reset(seed=seed + i, options={"gap": c.gap, "center": c.center})[0]
-                    for i, (env, c) in enumerate(zip(envs, cases))])
-    records = [{"gap": c.gap, "center": c.center, "return": 0.0, "corrections": 0,
-                "removals": 0} for c in cases]
+    obs = []
+    for i, (env, case, least) in enumerate(zip(envs, cases, minimum)):
+        options = {"gap": case.gap, "center": case.center}
+        if oracle_budget and least is not None:
+            options["blocks_available"] = least
+        obs.append(env.reset(seed=seed + i, options=options)[0])
+    obs = np.stack(obs)
+    records = [{"gap": c.gap, "center": c.center, "min_blocks": least, "return": 0.0,
+                "corrections": 0, "removals": 0} for c, least in zip(cases, minimum)]
     for _ in range(task.horizon):
         actions = policy.act(torch.from_numpy(obs), deterministic=deterministic)[0].numpy()
         next_obs = []
@@ -52,11 +61,14 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
         obs = np.stack(next_obs)
     for env, record in zip(envs, records):
         record["roughness_m"] = env.sim.roughness()  # of the final state
-        try:
-            record["min_blocks"] = min_blocks(record["gap"], record["center"], scene, task)
-        except DesignError:
-            record["min_blocks"] = None
     return records
+
+
+def _min_blocks_or_none(case: Case, scene: SceneConfig, task: TaskConfig) -> int | None:
+    try:
+        return min_blocks(case.gap, case.center, scene, task)
+    except DesignError:
+        return None
 
 
 def success_by_min_blocks(records: list[dict]) -> dict[str, dict]:
@@ -104,9 +116,12 @@ def summarise(records: list[dict]) -> dict:
 def evaluate(policy: BlueprintPolicy, scene: SceneConfig | None = None,
              task: TaskConfig | None = None, cases: str = "hard",
              episodes: int = EVAL_EPISODES,
-             seed: int = 0, deterministic: bool = True) -> dict:
+             seed: int = 0, deterministic: bool = True, oracle_budget: bool = False) -> dict:
+    """The policy in the paper's MDP, whatever it trained on; `oracle_budget` (a diagnostic,
+    not the paper's test) offers each case only the oracle's number of blocks."""
     scene = scene if scene is not None else SceneConfig()
-    task = paper_mdp(task if task is not None else TaskConfig())  # whatever it trained on
+    task = paper_mdp(task if task is not None else TaskConfig())
     chosen = case_set(episodes, seed, scene, task, cases)
-    summary = summarise(run_episodes(policy, chosen, scene, task, deterministic, seed))
-    return {"cases": cases, "seed": seed, "deterministic": deterministic, **summary}
+    records = run_episodes(policy, chosen, scene, task, deterministic, seed, oracle_budget)
+    return {"cases": cases, "seed": seed, "deterministic": deterministic,
+            "oracle_budget": oracle_budget, **summarise(records)}
