@@ -24,7 +24,7 @@ import numpy as np
 
 from bridgecraft.blueprint import Instruction
 from bridgecraft.config import SceneConfig, TaskConfig
-from bridgecraft.design import DesignError, min_blocks
+from bridgecraft.design import min_blocks_or_none
 from bridgecraft.env import BridgeEnv, case_set
 from bridgecraft.env.tasks import EVAL_EPISODES
 
@@ -80,10 +80,7 @@ def search(cases: str, episodes: int) -> dict:
     env = BridgeEnv(scene, task)
     rows = []
     for seed, case in enumerate(case_set(episodes, 0, scene, task, cases)):
-        try:
-            if min_blocks(case.gap, case.center, scene, task) != ORACLE_BLOCKS:
-                continue
-        except DesignError:
+        if min_blocks_or_none(case.gap, case.center, scene, task) != ORACLE_BLOCKS:
             continue
         found = first_standing(env, case, t_with_ramps(env, case.center), seed)
         rows.append({"seed": seed, "gap": case.gap, "center": case.center,

@@ -20,7 +20,7 @@ import torch
 
 from bridgecraft.agents.policy import BlueprintPolicy
 from bridgecraft.config import SceneConfig, TaskConfig, paper_mdp
-from bridgecraft.design import DesignError, min_blocks
+from bridgecraft.design import min_blocks_or_none
 from bridgecraft.env import BridgeEnv, case_set
 from bridgecraft.env.tasks import EVAL_EPISODES, Case
 
@@ -31,7 +31,7 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
     """All cases in lockstep, the policy batched over them. With `oracle_budget`, each case
     offers only the oracle's number of blocks (all where the oracle has no design)."""
     torch.manual_seed(seed)
-    minimum = [_min_blocks_or_none(c, scene, task) for c in cases]
+    minimum = [min_blocks_or_none(c.gap, c.center, scene, task) for c in cases]
     envs = [BridgeEnv(scene, task) for _ in cases]
     obs = []
     for i, (env, case, least) in enumerate(zip(envs, cases, minimum)):
@@ -62,13 +62,6 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
     for env, record in zip(envs, records):
         record["roughness_m"] = env.sim.roughness()  # of the final state
     return records
-
-
-def _min_blocks_or_none(case: Case, scene: SceneConfig, task: TaskConfig) -> int | None:
-    try:
-        return min_blocks(case.gap, case.center, scene, task)
-    except DesignError:
-        return None
 
 
 def success_by_min_blocks(records: list[dict]) -> dict[str, dict]:

@@ -1,5 +1,5 @@
 """Designers that produce blueprints without learning."""
 
-from bridgecraft.design.oracle import DesignError, design, min_blocks
+from bridgecraft.design.oracle import DesignError, design, min_blocks, min_blocks_or_none
 
-__all__ = ["DesignError", "design", "min_blocks"]
+__all__ = ["DesignError", "design", "min_blocks", "min_blocks_or_none"]

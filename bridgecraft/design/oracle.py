@@ -33,6 +33,15 @@ def min_blocks(gap: float, center: float, scene: SceneConfig, task: TaskConfig) 
     return len(design(gap, center, scene, task))
 
 
+def min_blocks_or_none(gap: float, center: float, scene: SceneConfig,
+                       task: TaskConfig) -> int | None:
+    """`min_blocks`, or None where the oracle has no design."""
+    try:
+        return min_blocks(gap, center, scene, task)
+    except DesignError:
+        return None
+
+
 def design(gap: float, center: float, scene: SceneConfig | None = None,
            task: TaskConfig | None = None) -> list[Instruction]:
     """Pillars first, then decks left to right, as grid-aligned instructions."""

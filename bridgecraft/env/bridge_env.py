@@ -24,7 +24,7 @@ import numpy as np
 
 from bridgecraft.blueprint import Instruction
 from bridgecraft.config import SceneConfig, TaskConfig, check_probability
-from bridgecraft.design import DesignError, min_blocks
+from bridgecraft.design import min_blocks_or_none
 from bridgecraft.env.actions import ActionCodec
 from bridgecraft.env.observation import OBJECT_DIM, observe
 from bridgecraft.env.reward import reward_terms
@@ -166,7 +166,5 @@ class BridgeEnv(gym.Env):
         prob = self.task.block_budget_prob
         if prob == 0.0 or self.np_random.random() >= prob:
             return num_blocks
-        try:
-            return min_blocks(self.case.gap, self.case.center, self.scene, self.task)
-        except DesignError:  # no oracle design for this scene: no budget
-            return num_blocks
+        least = min_blocks_or_none(self.case.gap, self.case.center, self.scene, self.task)
+        return num_blocks if least is None else least  # no oracle design: no budget
