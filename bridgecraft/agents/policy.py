@@ -30,7 +30,6 @@ from torch.nn import functional as F
 
 from bridgecraft.env import observation as tokens
 
-TYPE_COLUMN = 12
 MASKED_LOGIT = -1e9  # finite, so that masked entries give 0 probability and no NaN
 
 
@@ -243,8 +242,8 @@ class BlueprintPolicy(nn.Module):
         if valid is None:
             valid = torch.ones(obs.shape[:2], dtype=torch.bool, device=obs.device)
         # Blocks outside an episode's block budget are left out like padding.
-        valid = valid & (obs[..., TYPE_COLUMN] != tokens.UNAVAILABLE_TYPE)
-        selectable = valid & (obs[..., TYPE_COLUMN] != tokens.CLIFF_TYPE)
+        valid = valid & (obs[..., tokens.TYPE_COLUMN] != tokens.UNAVAILABLE_TYPE)
+        selectable = valid & (obs[..., tokens.TYPE_COLUMN] != tokens.CLIFF_TYPE)
         return valid, selectable
 
     def forward(self, obs: torch.Tensor, valid: torch.Tensor | None = None):

@@ -17,6 +17,7 @@ OBJECT_DIM = 14
 CONFIG_DIM = 12  # entries hidden by the reset token
 POSITION, LINEAR_VELOCITY = slice(0, 3), slice(6, 9)  # the token's entries in metres (per s)
 ANGULAR_VELOCITY = slice(9, 12)
+TYPE_COLUMN, TIME_COLUMN = 12, 13
 BLOCK_TYPE, CLIFF_TYPE, UNAVAILABLE_TYPE = 0.0, 1.0, 2.0
 
 
@@ -41,10 +42,10 @@ def observe(sim: BridgeSim, step: int, horizon: int, reset_token: float,
     obs[:num_blocks, LINEAR_VELOCITY] = velocities[:, :3]
     obs[:num_blocks, ANGULAR_VELOCITY] = velocities[:, 3:]
     obs[:num_blocks][~sim.active, :CONFIG_DIM] = reset_token
-    obs[:num_blocks, 12] = BLOCK_TYPE
+    obs[:num_blocks, TYPE_COLUMN] = BLOCK_TYPE
     if available is not None:
-        obs[available:num_blocks, 12] = UNAVAILABLE_TYPE
+        obs[available:num_blocks, TYPE_COLUMN] = UNAVAILABLE_TYPE
     obs[num_blocks:, POSITION] = sim.cliff_positions()
-    obs[num_blocks:, 12] = CLIFF_TYPE
-    obs[:, 13] = step / horizon
+    obs[num_blocks:, TYPE_COLUMN] = CLIFF_TYPE
+    obs[:, TIME_COLUMN] = step / horizon
     return obs
