@@ -225,8 +225,8 @@ class TaskConfig:
 
 
 def check_probability(p: float) -> float:
-    if not 0.0 <= p <= 1.0:
-        raise ValueError(f"hard-case probability must be in [0, 1], got {p}")
+    if not (isinstance(p, (int, float, np.floating)) and 0.0 <= p <= 1.0):
+        raise ValueError(f"hard-case probability must be in [0, 1], got {p!r}")
     return float(p)
 
 

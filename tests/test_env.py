@@ -112,7 +112,7 @@ def test_block_budget():
     with pytest.raises(ValueError, match="block 5 is not available in this episode: its "
                                          "budget is blocks 0 to 4"):
         env.step(env.encode(Instruction(5, 0.0, 0.2, 0.0)))
-    with pytest.raises(ValueError, match=r"blocks_available must be in \[1, 7\], got 0"):
+    with pytest.raises(ValueError, match=r"blocks_available must be an integer in \[1, 7\], got 0"):
         env.reset(options={"blocks_available": 0})
     state = env.get_state()  # the budget is part of the episode's state
     fresh = BridgeEnv()
@@ -184,6 +184,25 @@ def test_hard_case_probability():
     assert (gaps > 0.30).mean() == pytest.approx(1 / 3, abs=0.08)  # uniform on [0.5l, 3.5l]
     with pytest.raises(ValueError, match=r"probability must be in \[0, 1\], got 1.5"):
         env.hard_case_prob = 1.5
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"gap": 0.9}, r"gap must be in \(0, 0.480\] m .* got 0.9"),
+    ({"gap": "wide"}, r"gap must be in .* got wide"),
+    ({"center": float("nan")}, r"center must be a finite number \(metres\), got nan"),
+    ({"center": "0.1"}, r"center must be a finite number \(metres\), got '0.1'"),
+    ({"hard_case_prob": -0.1}, r"probability must be in \[0, 1\], got -0.1"),
+    ({"blocks_available": 2.5}, r"blocks_available must be an integer in \[1, 7\], got 2.5"),
+    ({"gap": 0.2, "gapp": 0.3}, r"unknown reset option\(s\) \['gapp'\]; valid: \['gap', "),
+])
+def test_bad_reset_option_changes_nothing(options, message):
+    env = BridgeEnv()
+    env.reset(seed=3, options={"gap": 0.25, "hard_case_prob": 0.3})
+    env.step(env.encode(Instruction(0, 0.0, 0.2, 0.0)))
+    before = env.get_state()
+    with pytest.raises(ValueError, match=message):
+        env.reset(seed=11, options=options)
+    assert env.get_state() == before  # the random stream, the sim, the step count, p
 
 
 def test_hard_case_prob_settable_through_vector_env():

@@ -29,7 +29,9 @@ from bridgecraft.env.actions import ActionCodec
 from bridgecraft.env.observation import OBJECT_DIM, observe
 from bridgecraft.env.reward import reward_terms
 from bridgecraft.env.tasks import Case, sample_case
-from bridgecraft.sim import BridgeSim, check_gap
+from bridgecraft.sim import BridgeSim, check_center, check_gap
+
+RESET_OPTIONS = ("gap", "center", "hard_case_prob", "blocks_available")
 
 
 class BridgeEnv(gym.Env):
@@ -64,21 +66,16 @@ class BridgeEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Options: `gap` and `center` fix the case (otherwise sampled); `hard_case_prob`;
         `blocks_available` fixes the block budget (otherwise drawn, see the module's doc)."""
-        options = options or {}
-        requested_budget = self._check_budget(options.get("blocks_available"))  # before any change
+        options = self._checked_options(options or {})  # a bad option changes nothing
         super().reset(seed=seed)
         if "hard_case_prob" in options:
             self.hard_case_prob = options["hard_case_prob"]
         case = sample_case(self.np_random, self.scene, self.task, self.hard_case_prob)
-        if "gap" in options:
-            case = Case(check_gap(self.scene, options["gap"]), case.center)
-        if "center" in options:
-            case = Case(case.gap, float(options["center"]))
-        self.case = case
+        self.case = case = Case(options.get("gap", case.gap), options.get("center", case.center))
         # The simulator's seed draws per-block friction when SceneConfig.friction_noise > 0.
         self.sim.reset(case.gap, case.center, seed=int(self.np_random.integers(2**31)))
         self.step_count = 0
-        self.blocks_available = self._block_budget(requested_budget)
+        self.blocks_available = self._block_budget(options.get("blocks_available"))
         return self.current_observation(), {"gap": case.gap, "center": case.center,
                                      "hard": case.is_hard(self.scene, self.task)}
 
@@ -150,11 +147,21 @@ class BridgeEnv(gym.Env):
         return observe(self.sim, self.step_count, self.task.horizon, self.task.reset_token,
                        self.blocks_available)
 
-    def _check_budget(self, requested) -> int | None:
-        if requested is not None and not 1 <= requested <= self.scene.num_blocks:
-            raise ValueError(f"blocks_available must be in [1, {self.scene.num_blocks}], got "
-                             f"{requested}")
-        return None if requested is None else int(requested)
+    def _checked_options(self, options: dict[str, Any]) -> dict[str, Any]:
+        """`reset`'s options, each validated (its error names the value and the valid range)."""
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; valid: {list(RESET_OPTIONS)}")
+        checks = {"gap": lambda gap: check_gap(self.scene, gap), "center": check_center,
+                  "hard_case_prob": check_probability, "blocks_available": self._check_budget}
+        return {name: checks[name](value) for name, value in options.items()}
+
+    def _check_budget(self, requested) -> int:
+        is_integer = isinstance(requested, (int, np.integer)) and not isinstance(requested, bool)
+        if not (is_integer and 1 <= requested <= self.scene.num_blocks):
+            raise ValueError(f"blocks_available must be an integer in [1, "
+                             f"{self.scene.num_blocks}], got {requested!r}")
+        return int(requested)
 
     def _block_budget(self, requested: int | None) -> int:
         """Blocks this episode may place: `requested`, else the oracle's count with

@@ -70,10 +70,7 @@ class BridgeSim:
         """New cliffs (keeps the old ones where None) and every block back in staging."""
         gap = self.gap if gap is None else gap
         center = self.center if center is None else center
-        check_gap(self.config, gap)
-        if not math.isfinite(center):
-            raise ValueError(f"center must be a finite number, got {center}")
-        self.gap, self.center = float(gap), float(center)
+        self.gap, self.center = check_gap(self.config, gap), check_center(center)
         if seed is not None:
             self.seed = seed
             self._randomise_friction(np.random.default_rng(seed))
@@ -329,3 +326,11 @@ def check_gap(config: SceneConfig, gap: float) -> float:
         raise ValueError(f"gap must be in (0, {max_span:.3f}] m for {config.num_blocks} blocks "
                          f"of length {config.block_length} m, got {gap}")
     return float(gap)
+
+
+def check_center(center: float) -> float:
+    """The gap's centre may be anywhere on the y axis, but must be a finite number."""
+    if not (isinstance(center, (int, float, np.floating)) and not isinstance(center, bool)
+            and math.isfinite(center)):
+        raise ValueError(f"center must be a finite number (metres), got {center!r}")
+    return float(center)
