@@ -224,8 +224,14 @@ class TaskConfig:
             raise ValueError(f"TaskConfig.center_shift must be >= 0, got {self.center_shift}")
 
 
+def is_real(value) -> bool:
+    """A real number, Python's or numpy's; a bool is not one here."""
+    return (isinstance(value, (int, float, np.integer, np.floating))
+            and not isinstance(value, bool))
+
+
 def check_probability(p: float) -> float:
-    if not (isinstance(p, (int, float, np.floating)) and 0.0 <= p <= 1.0):
+    if not (is_real(p) and 0.0 <= p <= 1.0):
         raise ValueError(f"hard-case probability must be in [0, 1], got {p!r}")
     return float(p)
 

@@ -23,7 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 from bridgecraft.blueprint import Instruction
-from bridgecraft.config import SceneConfig, TaskConfig, check_probability
+from bridgecraft.config import SceneConfig, TaskConfig, check_probability, is_real
 from bridgecraft.design import min_blocks_or_none
 from bridgecraft.env.actions import ActionCodec
 from bridgecraft.env.observation import OBJECT_DIM, observe
@@ -157,7 +157,7 @@ class BridgeEnv(gym.Env):
         return {name: checks[name](value) for name, value in options.items()}
 
     def _check_budget(self, requested) -> int:
-        is_integer = isinstance(requested, (int, np.integer)) and not isinstance(requested, bool)
+        is_integer = is_real(requested) and float(requested).is_integer()
         if not (is_integer and 1 <= requested <= self.scene.num_blocks):
             raise ValueError(f"blocks_available must be an integer in [1, "
                              f"{self.scene.num_blocks}], got {requested!r}")

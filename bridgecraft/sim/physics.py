@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from bridgecraft.config import SceneConfig
+from bridgecraft.config import SceneConfig, is_real
 from bridgecraft.sim import scene as scene_lib
 from bridgecraft.sim.skyline import Skyline, total_variation
 
@@ -322,7 +322,7 @@ class BridgeSim:
 def check_gap(config: SceneConfig, gap: float) -> float:
     """A gap must be positive and no wider than the blocks can span."""
     max_span = config.max_span()
-    if not (isinstance(gap, (int, float, np.floating)) and 0 < gap <= max_span):
+    if not (is_real(gap) and 0 < gap <= max_span):
         raise ValueError(f"gap must be in (0, {max_span:.3f}] m for {config.num_blocks} blocks "
                          f"of length {config.block_length} m, got {gap}")
     return float(gap)
@@ -330,7 +330,6 @@ def check_gap(config: SceneConfig, gap: float) -> float:
 
 def check_center(center: float) -> float:
     """The gap's centre may be anywhere on the y axis, but must be a finite number."""
-    if not (isinstance(center, (int, float, np.floating)) and not isinstance(center, bool)
-            and math.isfinite(center)):
+    if not (is_real(center) and math.isfinite(center)):
         raise ValueError(f"center must be a finite number (metres), got {center!r}")
     return float(center)
