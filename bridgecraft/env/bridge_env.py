@@ -31,8 +31,6 @@ from bridgecraft.env.reward import reward_terms
 from bridgecraft.env.tasks import Case, sample_case
 from bridgecraft.sim import BridgeSim, check_center, check_gap
 
-RESET_OPTIONS = ("gap", "center", "hard_case_prob", "blocks_available")
-
 
 class BridgeEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
@@ -149,11 +147,11 @@ class BridgeEnv(gym.Env):
 
     def _checked_options(self, options: dict[str, Any]) -> dict[str, Any]:
         """`reset`'s options, each validated (its error names the value and the valid range)."""
-        unknown = sorted(set(options) - set(RESET_OPTIONS))
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {unknown}; valid: {list(RESET_OPTIONS)}")
         checks = {"gap": lambda gap: check_gap(self.scene, gap), "center": check_center,
                   "hard_case_prob": check_probability, "blocks_available": self._check_budget}
+        unknown = sorted(set(options) - set(checks))
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; valid: {list(checks)}")
         return {name: checks[name](value) for name, value in options.items()}
 
     def _check_budget(self, requested) -> int:
