@@ -5,10 +5,12 @@
 
 Sweeps gap widths (centred cliffs) from narrow to wide with the deterministic policy and,
 for each bridge size, keeps the first width where the policy's bridge stands with exactly
-that many blocks. Writes `policy_<k>blocks.png`, one panel per instruction that changed
-the scene (an instruction that moves nothing, such as a reset of a block already in
-staging, has no panel), and GIFs of those steps for the sizes in --gif-blocks. Sizes the
-policy never builds standing are reported, not drawn.
+that many blocks. A size it never builds with exactly that many blocks is drawn at the
+first width where its bridge stands and the oracle needs that many (the summary gives the
+blocks it used); a size it never bridges at all is reported, not drawn. Writes
+`policy_<k>blocks.png`, one panel per instruction that changed the scene (an instruction
+that moves nothing, such as a reset of a block already in staging, has no panel), and GIFs
+of those steps for the sizes in --gif-blocks.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 
 from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
 from bridgecraft.config import SceneConfig, TaskConfig
+from bridgecraft.design import min_blocks_or_none
 from bridgecraft.design.episode import run_design
 from bridgecraft.env.tasks import gap_range
 from bridgecraft.sim.render import save_video
@@ -42,7 +45,11 @@ def changing_steps(frames: list[np.ndarray]) -> list[int]:
     return [i for i in range(1, len(frames)) if changed(frames[i], frames[i - 1])]
 
 
-def montage(outcome, steps: list[int], path: Path) -> None:
+def count_blocks(count: int) -> str:
+    return f"{count} block{'' if count == 1 else 's'}"
+
+
+def montage(outcome, steps: list[int], path: Path, oracle_blocks: int) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -57,7 +64,8 @@ def montage(outcome, steps: list[int], path: Path) -> None:
         axis.imshow(outcome.frames[step])
         axis.set_title(f"step {step}: block {instruction.block} to y={instruction.y:+.3f}, "
                        f"z={instruction.z:.3f}, {instruction.angle:+.0f}°", fontsize=7)
-    figure.suptitle(f"policy, gap {outcome.width:.3f} m: {outcome.blocks_used} blocks, "
+    figure.suptitle(f"policy, gap {outcome.width:.3f} m (the oracle's bridge: "
+                    f"{count_blocks(oracle_blocks)}): {count_blocks(outcome.blocks_used)}, "
                     f"{len(steps)} of {len(outcome.instructions)} instructions changed the "
                     f"scene", fontsize=10)
     figure.tight_layout()
@@ -74,28 +82,33 @@ def main() -> None:
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     designer = PolicyDesigner(args.checkpoint)
-    low, high = gap_range(SceneConfig(), TaskConfig())
-    found, tried = {}, 0
+    scene, task = SceneConfig(), TaskConfig()
+    low, high = gap_range(scene, task)
+    exact, by_oracle, tried = {}, {}, 0  # size -> first standing width
     for width in np.arange(low, high + 1e-9, args.step):
         outcome = run_design(float(width), designer)
         tried += 1
-        size = outcome.blocks_used
-        if outcome.success and size in BRIDGE_SIZES and size not in found:
-            found[size] = run_design(float(width), designer, record=True)
+        if outcome.success:
+            exact.setdefault(outcome.blocks_used, float(width))
+            by_oracle.setdefault(min_blocks_or_none(float(width), 0.0, scene, task),
+                                 float(width))
     summary = {"widths_tried": tried, "checkpoint": str(args.checkpoint), "sizes": {}}
     for size in BRIDGE_SIZES:
-        if size not in found:
+        width = exact.get(size, by_oracle.get(size))
+        if width is None:
             summary["sizes"][size] = None
             continue
-        outcome = found[size]
+        outcome = run_design(width, designer, record=True)
         steps = changing_steps(outcome.frames)
         path = args.out / f"policy_{size}blocks.png"
-        montage(outcome, steps, path)
+        oracle_blocks = min_blocks_or_none(width, 0.0, scene, task)
+        montage(outcome, steps, path, oracle_blocks)
         if size in args.gif_blocks:
             save_video(path.with_suffix(".gif"), [outcome.frames[0]]
                        + [outcome.frames[i] for i in steps], fps=1)
-        summary["sizes"][size] = {"width": outcome.width, "steps_shown": len(steps),
-                                  "image": str(path)}
+        summary["sizes"][size] = {"width": outcome.width, "blocks_used": outcome.blocks_used,
+                                  "oracle_blocks": oracle_blocks,
+                                  "steps_shown": len(steps), "image": str(path)}
     print(json.dumps(summary, indent=2))
 
 

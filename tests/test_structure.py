@@ -14,6 +14,7 @@ from bridgecraft.design.structure import (
     _buildable_order,
     angle_about_x,
     final_structure,
+    unsupported_blocks,
 )
 from bridgecraft.sim import BridgeSim
 
@@ -101,3 +102,13 @@ def test_a_block_that_settles_off_its_aim_does_not_undo_the_order_after_it():
                Instruction(1, -0.07, 0.145, 0.0)]
     order = _buildable_order(layered, _RuleSim())
     assert [i.block for i in order] == [0, 1, 2]
+
+
+def test_a_block_that_needs_support_is_reported():
+    scene, gap = SceneConfig(), 0.30
+    structure = final_structure(design(gap, 0.0), scene, gap)
+    assert unsupported_blocks(structure, scene, gap) == []  # the oracle's Π, bottom-up
+    # A deck laid alone from the left cliff with its centre over the gap tips in.
+    overhang = Instruction(0, -gap / 2 + scene.block_length / 4,
+                           scene.cliff_height + scene.block_thickness / 2, 0.0)
+    assert unsupported_blocks([overhang], scene, gap) == [0]

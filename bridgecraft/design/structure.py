@@ -88,6 +88,21 @@ def _buildable_order(layered: list[Instruction], sim: BridgeSim) -> list[Instruc
     return order
 
 
+def unsupported_blocks(order: list[Instruction], scene: SceneConfig, gap: float,
+                       center: float = 0.0) -> list[int]:
+    """The blocks of `order` that, put at their poses onto the blocks before them, do not
+    stay (or move those): where the structure needs a temporary support to be built one
+    block at a time. Each step is judged on its own, as in `final_structure`'s order."""
+    sim, placed, unsupported = BridgeSim(scene, gap=gap, center=center), [], []
+    for instruction in order:
+        poses_before = sim.block_poses()
+        sim.place(instruction.block, instruction.y, instruction.z, instruction.angle)
+        if not _stays(sim, instruction, placed, poses_before):
+            unsupported.append(instruction.block)
+        placed.append(instruction)
+    return unsupported
+
+
 def moved_from(pose: np.ndarray, y: float, z: float, angle: float) -> bool:
     """Whether a block's pose (x, y, z, quaternion) is more than ORDER_TOLERANCE or
     ORDER_ANGLE_TOLERANCE from (y, z, angle)."""
