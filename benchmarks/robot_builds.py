@@ -8,10 +8,10 @@ the arm builds the structure the design leaves standing, leaning blocks' holds o
 widened (`buildable_structure`), as `bridgecraft build` does. Reports, over the widths
 whose design stands, the share the arm builds standing (the same ray-cast test), the median
 RRT-Connect planning time per move and the largest placement error, plus the three paper
-widths (0.10, 0.22, 0.32 m). Each build also lists the blocks that, put in the build's order
-onto those before them in the design simulator, do not stay (`unsupported_blocks`): such a
-design needs a temporary support, which the arm does not provide; the summary gives the
-built share of the designs without any.
+widths (0.10, 0.22, 0.32 m). Each build also names the first block that, put in the build's
+order onto those before it in the design simulator, does not stay (`first_unsupported_block`):
+such a design needs a temporary support, which the arm does not provide. The summary gives
+the built share of the designs that need none.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import numpy as np
 from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design.episode import make_designer, run_design
-from bridgecraft.design.structure import unsupported_blocks
+from bridgecraft.design.structure import first_unsupported_block
 from bridgecraft.env.tasks import gap_range
 from bridgecraft.robot.executor import Builder
 from bridgecraft.robot.margins import buildable_structure
@@ -40,7 +40,7 @@ def build(width: float, center: float, seed: int, designer) -> dict:
     if not designed.success:
         return {"width": width, "center": center, "design_success": False, "success": None,
                 "planning_times_s": [], "placement_error_max_m": None, "placed": 0,
-                "instructions": 0, "failures": [], "unsupported_blocks": [],
+                "instructions": 0, "failures": [], "first_unsupported_block": None,
                 "wall_s": time.perf_counter() - start}
     structure = buildable_structure(designed.instructions, scene, width, center)
     report = Builder(scene, width, center, seed=seed).build(structure)
@@ -52,7 +52,7 @@ def build(width: float, center: float, seed: int, designer) -> dict:
             "planning_times_s": [t for p in report.placements for t in p.planning_times_s],
             "placement_error_max_m": report.placement_error_max_m,
             "failures": [p.status for p in report.placements if not p.status.startswith("placed")],
-            "unsupported_blocks": unsupported_blocks(structure, scene, width, center),
+            "first_unsupported_block": first_unsupported_block(structure, scene, width, center),
             "wall_s": time.perf_counter() - start}
 
 
@@ -81,20 +81,20 @@ def main() -> None:
         print(f"width {width:.3f} center {center:+.3f}: {verdict}, {row['placed']}/"
               f"{row['instructions']} placed, max error "
               f"{(row['placement_error_max_m'] or 0) * 1000:.1f} mm, {row['wall_s']:.0f} s "
-              f"{row['failures']}, unsupported when placed in order: "
-              f"{row['unsupported_blocks']}", flush=True)
+              f"{row['failures']}, first block needing support: "
+              f"{row['first_unsupported_block']}", flush=True)
     random_rows = [r for r in rows[len(PAPER_WIDTHS):] if r["design_success"]]
-    sequential = [r for r in random_rows if not r["unsupported_blocks"]]
+    without_support = [r for r in random_rows if r["first_unsupported_block"] is None]
     times = [t for r in rows for t in r["planning_times_s"]]
     summary = {
         "designer": args.designer,
         "random_widths": args.count,
         "random_designs_standing": len(random_rows),
         "random_built_rate": float(np.mean([r["success"] for r in random_rows])),
-        # designs that one block at a time can build without a temporary support
-        "random_designs_sequential": len(sequential),
-        "random_sequential_built_rate": (float(np.mean([r["success"] for r in sequential]))
-                                         if sequential else None),
+        # designs that, in the build's order, need no temporary support
+        "random_designs_without_support": len(without_support),
+        "random_without_support_built_rate": (
+            float(np.mean([r["success"] for r in without_support])) if without_support else None),
         "paper_widths_built": {r["width"]: r["success"] for r in rows[:len(PAPER_WIDTHS)]},
         "planning_time_median_s": float(np.median(times)),
         "planning_time_p90_s": float(np.percentile(times, 90)),

@@ -7,7 +7,7 @@ Sweeps gap widths (centred cliffs) from narrow to wide with the deterministic po
 for each bridge size, keeps the first width where the policy's bridge stands with exactly
 that many blocks. A size it never builds with exactly that many blocks is drawn at the
 first width where its bridge stands and the oracle needs that many (the summary gives the
-blocks it used); a size it never bridges at all is reported, not drawn. Writes
+blocks it used); a size found in neither way is reported, not drawn. Writes
 `policy_<k>blocks.png`, one panel per instruction that changed the scene (an instruction
 that moves nothing, such as a reset of a block already in staging, has no panel), and GIFs
 of those steps for the sizes in --gif-blocks.
@@ -45,11 +45,13 @@ def changing_steps(frames: list[np.ndarray]) -> list[int]:
     return [i for i in range(1, len(frames)) if changed(frames[i], frames[i - 1])]
 
 
-def count_blocks(count: int) -> str:
+def count_blocks(count: int | None) -> str:
+    if count is None:
+        return "none"
     return f"{count} block{'' if count == 1 else 's'}"
 
 
-def montage(outcome, steps: list[int], path: Path, oracle_blocks: int) -> None:
+def montage(outcome, steps: list[int], path: Path, oracle_blocks: int | None) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

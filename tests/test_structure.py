@@ -14,7 +14,7 @@ from bridgecraft.design.structure import (
     _buildable_order,
     angle_about_x,
     final_structure,
-    unsupported_blocks,
+    first_unsupported_block,
 )
 from bridgecraft.sim import BridgeSim
 
@@ -107,8 +107,9 @@ def test_a_block_that_settles_off_its_aim_does_not_undo_the_order_after_it():
 def test_a_block_that_needs_support_is_reported():
     scene, gap = SceneConfig(), 0.30
     structure = final_structure(design(gap, 0.0), scene, gap)
-    assert unsupported_blocks(structure, scene, gap) == []  # the oracle's Π, bottom-up
-    # A deck laid alone from the left cliff with its centre over the gap tips in.
-    overhang = Instruction(0, -gap / 2 + scene.block_length / 4,
+    assert first_unsupported_block(structure, scene, gap) is None  # the oracle's Π
+    # A deck laid from the left cliff with its centre over the gap tips in; the pillars
+    # after it are not judged.
+    overhang = Instruction(5, -gap / 2 + scene.block_length / 4,
                            scene.cliff_height + scene.block_thickness / 2, 0.0)
-    assert unsupported_blocks([overhang], scene, gap) == [0]
+    assert first_unsupported_block([overhang] + structure[:2], scene, gap) == 5

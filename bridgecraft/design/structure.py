@@ -88,19 +88,19 @@ def _buildable_order(layered: list[Instruction], sim: BridgeSim) -> list[Instruc
     return order
 
 
-def unsupported_blocks(order: list[Instruction], scene: SceneConfig, gap: float,
-                       center: float = 0.0) -> list[int]:
-    """The blocks of `order` that, put at their poses onto the blocks before them, do not
-    stay (or move those): where the structure needs a temporary support to be built one
-    block at a time. Each step is judged on its own, as in `final_structure`'s order."""
-    sim, placed, unsupported = BridgeSim(scene, gap=gap, center=center), [], []
+def first_unsupported_block(order: list[Instruction], scene: SceneConfig, gap: float,
+                            center: float = 0.0) -> int | None:
+    """The first block of `order` that, put at its pose onto the blocks before it in the
+    design simulator, does not stay there or moves them: where building in this order, one
+    block at a time, needs a temporary support. None when every block stays."""
+    sim, placed = BridgeSim(scene, gap=gap, center=center), []
     for instruction in order:
         poses_before = sim.block_poses()
         sim.place(instruction.block, instruction.y, instruction.z, instruction.angle)
         if not _stays(sim, instruction, placed, poses_before):
-            unsupported.append(instruction.block)
+            return instruction.block
         placed.append(instruction)
-    return unsupported
+    return None
 
 
 def moved_from(pose: np.ndarray, y: float, z: float, angle: float) -> bool:
