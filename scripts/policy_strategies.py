@@ -86,14 +86,14 @@ def main() -> None:
     designer = PolicyDesigner(args.checkpoint)
     scene, task = SceneConfig(), TaskConfig()
     low, high = gap_range(scene, task)
-    exact, by_oracle, tried = {}, {}, 0  # size -> first standing width
-    for width in np.arange(low, high + 1e-9, args.step):
-        outcome = run_design(float(width), designer)
+    exact, by_oracle, oracle_blocks, tried = {}, {}, {}, 0  # size -> first standing width
+    for width in map(float, np.arange(low, high + 1e-9, args.step)):
+        outcome = run_design(width, designer)
         tried += 1
         if outcome.success:
-            exact.setdefault(outcome.blocks_used, float(width))
-            by_oracle.setdefault(min_blocks_or_none(float(width), 0.0, scene, task),
-                                 float(width))
+            oracle_blocks[width] = min_blocks_or_none(width, 0.0, scene, task)
+            exact.setdefault(outcome.blocks_used, width)
+            by_oracle.setdefault(oracle_blocks[width], width)
     summary = {"widths_tried": tried, "checkpoint": str(args.checkpoint), "sizes": {}}
     for size in BRIDGE_SIZES:
         width = exact.get(size, by_oracle.get(size))
@@ -103,13 +103,12 @@ def main() -> None:
         outcome = run_design(width, designer, record=True)
         steps = changing_steps(outcome.frames)
         path = args.out / f"policy_{size}blocks.png"
-        oracle_blocks = min_blocks_or_none(width, 0.0, scene, task)
-        montage(outcome, steps, path, oracle_blocks)
+        montage(outcome, steps, path, oracle_blocks[width])
         if size in args.gif_blocks:
             save_video(path.with_suffix(".gif"), [outcome.frames[0]]
                        + [outcome.frames[i] for i in steps], fps=1)
         summary["sizes"][size] = {"width": outcome.width, "blocks_used": outcome.blocks_used,
-                                  "oracle_blocks": oracle_blocks,
+                                  "oracle_blocks": oracle_blocks[width],
                                   "steps_shown": len(steps), "image": str(path)}
     print(json.dumps(summary, indent=2))
 
