@@ -5,6 +5,7 @@ import csv
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from bridgecraft.agents.ablation import VARIANTS, format_table, schedule, table_
 from bridgecraft.agents.checkpoint import load_policy, load_policy_and_tasks, save_model
 from bridgecraft.agents.evaluate import evaluate
 from bridgecraft.agents.rollout import ParallelEnvs, collect
-from bridgecraft.agents.train import make_policy, train
+from bridgecraft.agents.train import _portable, make_policy, train
 from bridgecraft.agents.train_config import TrainConfig
 from bridgecraft.config import TaskConfig
 
@@ -98,6 +99,15 @@ def test_resume_continues_exactly(tmp_path, algo, workers):
     for key in a["policy"]:
         torch.testing.assert_close(a["policy"][key], b["policy"][key], rtol=0, atol=0)
     assert a["curriculum"] == b["curriculum"]
+
+
+def test_a_branch_record_names_its_snapshot_relative_to_the_repository(tmp_path, monkeypatch):
+    # Committed records must name the same file in every clone; outside paths stay whole.
+    monkeypatch.chdir(tmp_path)
+    assert _portable(tmp_path / "runs" / "a" / "checkpoint.pt") == "runs/a/checkpoint.pt"
+    assert _portable(Path("runs/a/checkpoint.pt")) == "runs/a/checkpoint.pt"
+    outside = tmp_path.parent / "elsewhere" / "checkpoint.pt"
+    assert _portable(outside) == str(outside)
 
 
 def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path):

@@ -216,13 +216,22 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
 def write_branch_record(run_dir: Path, snapshot: Path, saved: dict) -> None:
     """The branch's history: its steps up to the snapshot ran under the source's
     configuration (and, where the source was a branch too, under its source's before)."""
-    record = {"snapshot": str(snapshot), "iteration": saved["iteration"],
+    record = {"snapshot": _portable(snapshot), "iteration": saved["iteration"],
               "env_steps": saved["env_steps"], "wall_clock_s": saved["wall_clock_s"],
               "train_config": saved["train_config"]}
     source = _run_of(snapshot) / BRANCH
     if source.is_file():
         record["branched_from"] = json.loads(source.read_text())
     (run_dir / BRANCH).write_text(json.dumps(record, indent=2) + "\n")
+
+
+def _portable(path: Path) -> str:
+    """The path relative to the working directory where it lies under it, so that a
+    committed record names the same file in every clone."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def _run_of(snapshot: Path) -> Path:
