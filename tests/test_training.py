@@ -289,9 +289,9 @@ def test_ablation_table_means_only_finished_seeds():
             {"run": "ppg_shared_s1", "finished": False, "env_steps": 2_359_296,
              "budget": 5_000_000, "success_rate": 0.1}]
     row = table_row("ppg_shared", runs)
-    assert (row["mean"], row["std"], row["seeds"]) == (0.86, 0.0, 1)
+    assert (row["mean"], row["std"], row["seeds"]) == (0.86, None, 1)  # one seed: no spread
     markdown = format_table({"episodes": 100, "rows": [row]})
-    assert ("| ppg_shared | 0.803 ± 0.091 | 0.860 ± 0.000 | 1 | 5e+06 (5e+06) | "
+    assert ("| ppg_shared | 0.803 ± 0.091 | 0.860 | 1 | 5e+06 (5e+06) | "
             "ppg_shared_s1: 0.100 at 2.36e+06 |") in markdown
     only_unfinished = table_row("ppg_shared", runs[1:])
     assert only_unfinished["mean"] is None and only_unfinished["seeds"] == 0

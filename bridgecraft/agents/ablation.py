@@ -111,7 +111,7 @@ def table_row(variant: str, runs: list[dict]) -> dict:
     paper_mean, paper_std = VARIANTS[variant][1]
     return {"variant": variant, "paper_mean": paper_mean, "paper_std": paper_std,
             "mean": float(np.mean(rates)) if rates else None,
-            "std": float(np.std(rates)) if rates else None,
+            "std": float(np.std(rates)) if len(rates) > 1 else None,  # one seed has no spread
             "seeds": len(rates), "runs": runs}
 
 
@@ -127,7 +127,8 @@ def format_table(table: dict) -> str:
             lines.append(f"| {row['variant']} | {paper} | not run | 0 | | |")
             continue
         finished = [r for r in row["runs"] if r["finished"]]
-        ours = f"{row['mean']:.3f} ± {row['std']:.3f}" if finished else "none finished"
+        spread = "" if row["std"] is None else f" ± {row['std']:.3f}"
+        ours = f"{row['mean']:.3f}{spread}" if finished else "none finished"
         steps = ", ".join(f"{r['env_steps']:.3g}" for r in finished)
         unfinished = ", ".join(f"{r['run']}: {r['success_rate']:.3f} at {r['env_steps']:.3g}"
                                for r in row["runs"] if not r["finished"])
