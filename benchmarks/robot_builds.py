@@ -1,14 +1,16 @@
 """Build designed bridges with the arm over random widths of the task space.
 
-    .venv/bin/python benchmarks/robot_builds.py [--designer oracle|policy] [--count 20]
-        [--seed 0] [--json FILE]
+    .venv/bin/python benchmarks/robot_builds.py [--designer oracle|policy] [--as-designed]
+        [--count 20] [--seed 0] [--json FILE]
 
 The designer (the oracle, or the shipped policy) designs each width in the design simulator;
 the arm builds the structure the design leaves standing, leaning blocks' holds on corners
-widened (`buildable_structure`), as `bridgecraft build` does. Reports, over the widths
-whose design stands, the share the arm builds standing (the same ray-cast test), the median
-RRT-Connect planning time per move and the largest placement error, plus the three paper
-widths (0.10, 0.22, 0.32 m). Each build also names the first block that, put in the build's
+widened (`buildable_structure`), as `bridgecraft build` does. For the policy, that is the
+design `choose_policy_design` picks: its own where it tolerates the arm's placement errors,
+else a sampled one, else the oracle's (`--as-designed`: its own, unchecked). Reports, over
+the widths whose design stands, the share the arm builds standing (the same ray-cast test),
+the median RRT-Connect planning time per move and the largest placement error, plus the three
+paper widths (0.10, 0.22, 0.32 m). Each build also names the first block that, put in the build's
 order onto those before it in the design simulator, does not stay (`first_unsupported_block`):
 such a design needs a temporary support, which the arm does not provide. The summary gives
 the built share of the designs that need none.
@@ -22,30 +24,33 @@ import time
 
 import numpy as np
 
-from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
+from bridgecraft.agents.designer import SHIPPED_MODEL
 from bridgecraft.config import SceneConfig, TaskConfig
-from bridgecraft.design.episode import make_designer, run_design
+from bridgecraft.design.episode import make_designer
 from bridgecraft.design.structure import first_unsupported_block
 from bridgecraft.env.tasks import gap_range
+from bridgecraft.robot.design_choice import choose_design, choose_policy_design
 from bridgecraft.robot.executor import Builder
-from bridgecraft.robot.margins import buildable_structure
 
 PAPER_WIDTHS = (0.10, 0.22, 0.32)
 
 
-def build(width: float, center: float, seed: int, designer) -> dict:
+def build(width: float, center: float, seed: int, choose) -> dict:
     start = time.perf_counter()
     scene = SceneConfig()
-    designed = run_design(width, designer, center=center)
+    choice = choose(width, center)
+    designed = choice.outcome
     if not designed.success:
-        return {"width": width, "center": center, "design_success": False, "success": None,
+        return {"width": width, "center": center, "design_success": False,
+                "choice": choice.to_dict(), "success": None,
                 "planning_times_s": [], "placement_error_max_m": None, "placed": 0,
                 "instructions": 0, "failures": [], "first_unsupported_block": None,
                 "wall_s": time.perf_counter() - start}
-    structure = buildable_structure(designed.instructions, scene, width, center)
+    structure = choice.structure
     report = Builder(scene, width, center, seed=seed).build(structure)
     return {"width": width, "center": center, "design_success": True,
-            "design_blocks": designed.blocks_used, "success": report.success,
+            "design_blocks": designed.blocks_used, "choice": choice.to_dict(),
+            "success": report.success,
             "blocks_used": report.blocks_used,
             "placed": sum(p.status.startswith("placed") for p in report.placements),
             "instructions": len(report.placements),
@@ -63,9 +68,15 @@ def main() -> None:
     parser.add_argument("--json", default=None)
     parser.add_argument("--designer", choices=["oracle", "policy"], default="oracle")
     parser.add_argument("--checkpoint", default=str(SHIPPED_MODEL))
+    parser.add_argument("--as-designed", action="store_true",
+                        help="build the policy's own designs, unchecked (robot/design_choice.py)")
     args = parser.parse_args()
-    designer = (PolicyDesigner(args.checkpoint) if args.designer == "policy"
-                else make_designer("oracle"))
+    if args.designer == "policy":
+        def choose(width, center):
+            return choose_policy_design(width, center, args.checkpoint, args.as_designed)
+    else:
+        def choose(width, center):
+            return choose_design(width, center, make_designer("oracle"), samples=0)
     rng = np.random.default_rng(args.seed)
     scene, task = SceneConfig(), TaskConfig()
     cases = [(w, 0.0) for w in PAPER_WIDTHS]
@@ -74,11 +85,13 @@ def main() -> None:
               for _ in range(args.count)]
     rows = []
     for i, (width, center) in enumerate(cases):
-        row = build(width, center, seed=args.seed + i, designer=designer)
+        row = build(width, center, seed=args.seed + i, choose=choose)
         rows.append(row)
         verdict = ("design does not stand" if not row["design_success"] else
                    "built" if row["success"] else "NOT built")
-        print(f"width {width:.3f} center {center:+.3f}: {verdict}, {row['placed']}/"
+        print(f"width {width:.3f} center {center:+.3f}: {row['choice']['designer']}'s design "
+              f"({row['choice']['source']}, {row['choice']['designs_tried']} made): "
+              f"{verdict}, {row['placed']}/"
               f"{row['instructions']} placed, max error "
               f"{(row['placement_error_max_m'] or 0) * 1000:.1f} mm, {row['wall_s']:.0f} s "
               f"{row['failures']}, first block needing support: "
@@ -95,6 +108,8 @@ def main() -> None:
         "random_designs_without_support": len(without_support),
         "random_without_support_built_rate": (
             float(np.mean([r["success"] for r in without_support])) if without_support else None),
+        # where the built designs came from: the policy's own, a sample, the fallback
+        "random_sources": _by_source(random_rows),
         "paper_widths_built": {r["width"]: r["success"] for r in rows[:len(PAPER_WIDTHS)]},
         "planning_time_median_s": float(np.median(times)),
         "planning_time_p90_s": float(np.percentile(times, 90)),
@@ -107,6 +122,16 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as handle:
             json.dump({"summary": summary, "builds": rows}, handle, indent=2)
+
+
+def _by_source(rows: list[dict]) -> dict:
+    """{source kind: [built, designs]}, a source kind being "own", "sample" or "fallback"."""
+    tally = {}
+    for row in rows:
+        kind = row["choice"]["source"].split()[0]
+        built, designs = tally.get(kind, (0, 0))
+        tally[kind] = [built + bool(row["success"]), designs + 1]
+    return tally
 
 
 if __name__ == "__main__":

@@ -15,8 +15,7 @@ from bridgecraft.config import SceneConfig
 from bridgecraft.env.tasks import EVAL_EPISODES
 
 DEMO_WIDTHS = (0.10, 0.22, 0.32)  # the paper's real-robot cliff distances
-# The demo's arm builds the policy's 10 cm bridge: the quickest of the three to build (the
-# policy's 0.32 m design leans and the arm does not build it, docs/RESULTS.md).
+# The demo's arm builds the 10 cm bridge, the quickest of the three to build.
 DEMO_BUILD_WIDTH = 0.10
 BUILD_VIDEO_STRIDE, BUILD_VIDEO_FPS = 3, 10  # frames are captured every 0.1 s of sim time
 EXIT_BAD_INPUT = 2
@@ -74,6 +73,10 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--checkpoint", type=Path,
                        help="model or checkpoint of the policy (default: models/ppg_shared.pt)")
     build.add_argument("--blueprint", type=Path, help="JSON list of {block, y, z, angle}")
+    build.add_argument("--as-designed", action="store_true",
+                       help="build the policy's own design even where it does not tolerate "
+                            "the arm's placement errors (default: a sampled one that does, or "
+                            "the oracle's)")
     build.add_argument("--center", type=float, default=0.0)
     build.add_argument("--seed", type=int, default=0)
     build.add_argument("--image", type=Path, help="PNG of the built bridge")
@@ -186,7 +189,6 @@ def _design(args) -> int:
 
 def _build(args) -> int:
     from bridgecraft.blueprint import load_blueprint
-    from bridgecraft.design.episode import make_designer, run_design
     from bridgecraft.design.oracle import DesignError
     from bridgecraft.robot.executor import Builder
     from bridgecraft.robot.margins import buildable_structure
@@ -195,18 +197,17 @@ def _build(args) -> int:
     _check_paths((args.image, IMAGE_SUFFIXES), (args.video, VIDEO_SUFFIXES))
     scene = SceneConfig()
     try:
+        choice = None
         if args.blueprint is not None:
             instructions, designed = load_blueprint(args.blueprint), None
+            # The arm builds what the blueprint leaves standing (a policy's moves and
+            # removals of blocks already placed are design steps, not construction steps).
+            structure = buildable_structure(instructions, scene, args.width, args.center)
         else:
-            if args.designer == "policy":
-                designer = _policy_designer(args.checkpoint, False, args.seed)
-            else:
-                designer = make_designer(args.designer)
-            designed = run_design(args.width, designer, center=args.center, seed=args.seed)
+            choice = _choose_design(args.width, args.center, args.designer, args.checkpoint,
+                                    args.as_designed, args.seed)
+            designed, structure = choice.outcome, choice.structure
             instructions = designed.instructions
-        # The arm builds what the blueprint leaves standing (a policy's moves and removals
-        # of blocks already placed are design steps, not construction steps).
-        structure = buildable_structure(instructions, scene, args.width, args.center)
         builder = Builder(scene, args.width, args.center, seed=args.seed,
                           record=bool(args.image or args.video))
         report = builder.build(structure)
@@ -215,11 +216,25 @@ def _build(args) -> int:
     _save_build(report, args.image, args.video)
     result = {"width": args.width, "designer": None if designed is None else designed.designer,
               "design_success": None if designed is None else designed.success,
+              "choice": None if choice is None else choice.to_dict(),
               "blueprint_instructions": len(instructions),
               "structure": [i.to_dict() for i in structure],
               **report.to_dict()}
     print(json.dumps(result) if args.json else _build_line(args.width, report))
     return 0 if report.success else 1
+
+
+def _choose_design(width: float, center: float, designer: str, checkpoint: Path | None = None,
+                   as_designed: bool = False, seed: int = 0):
+    """The design the arm builds: the policy's own unless it does not tolerate the arm's
+    placement errors (robot/design_choice.py); other designers' as designed."""
+    from bridgecraft.design.episode import make_designer
+    from bridgecraft.robot.design_choice import choose_design, choose_policy_design
+
+    if designer != "policy":
+        return choose_design(width, center, make_designer(designer), samples=0, seed=seed)
+    checkpoint = _policy_designer(checkpoint, False, seed).checkpoint  # checked to exist
+    return choose_policy_design(width, center, checkpoint, as_designed, seed)
 
 
 def _save_build(report, image: Path | None, video: Path | None) -> None:
@@ -278,25 +293,27 @@ def _demo(args) -> int:
                   f"  -> {_save_design(outcome, stem.with_name(stem.name + '_oracle'))}")
         standing[width] = outcome
     width = DEMO_BUILD_WIDTH
-    built = _demo_build(standing[width], args.out / f"robot_build_{round(width * 100)}cm")
-    if not built and standing[width].designer != "oracle":  # then the oracle's design too
-        oracle = run_design(width, make_designer("oracle"))
+    stem = args.out / f"robot_build_{round(width * 100)}cm"
+    choice = _choose_design(width, 0.0, "policy")  # as `bridgecraft build` chooses
+    built = _demo_build(choice, stem)
+    if not built and choice.outcome.designer != "oracle":  # then the oracle's design too
         print("  the arm did not build the policy's design; the oracle's:")
-        built = _demo_build(oracle, args.out / f"robot_build_{round(width * 100)}cm_oracle")
+        built = _demo_build(_choose_design(width, 0.0, "oracle"),
+                            stem.with_name(stem.name + "_oracle"))
     all_stand = all(outcome.success for outcome in standing.values())
     return 0 if all_stand and built else 1
 
 
-def _demo_build(outcome, stem: Path) -> bool:
+def _demo_build(choice, stem: Path) -> bool:
     from bridgecraft.robot.executor import Builder
-    from bridgecraft.robot.margins import buildable_structure
 
-    structure = buildable_structure(outcome.instructions, SceneConfig(), outcome.width)
-    report = Builder(SceneConfig(), outcome.width, record=True).build(structure)
+    width = choice.outcome.width
+    report = Builder(SceneConfig(), width, record=True).build(choice.structure)
     image, video = stem.with_suffix(".png"), stem.with_suffix(".gif")
     _save_build(report, image, video)
-    print(f"{_build_line(outcome.width, report)} ({outcome.designer}'s design)  -> {image}, "
-          f"{video}")
+    source = "" if choice.source == "own" else f", {choice.source}"
+    print(f"{_build_line(width, report)} ({choice.outcome.designer}'s design{source})  -> "
+          f"{image}, {video}")
     return report.success
 
 

@@ -29,6 +29,15 @@ def test_design_json(capsys):
         0.05 + 0.1 + 1.5 * out["flatness"] + 0.1 * (1 - 3 / 7))
 
 
+def test_build_json_says_which_design_the_arm_built(capsys):
+    assert main(["build", "--width", "0.075", "--designer", "oracle", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    # Only the policy's designs are checked and replaced (robot/design_choice.py).
+    assert out["choice"] == {"designer": "oracle", "source": "own", "tolerant": None,
+                             "designs_tried": 1, "design_blocks": 1}
+    assert out["success"] and out["blocks_used"] == 1 and len(out["structure"]) == 1
+
+
 def test_design_writes_image_and_video(tmp_path, capsys):
     image, video = tmp_path / "a" / "b.png", tmp_path / "c.gif"
     assert main(["design", "--width", "0.32", "--designer", "oracle", "--image", str(image),

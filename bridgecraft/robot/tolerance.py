@@ -1,0 +1,59 @@
+"""Whether a structure still stands when the arm sets one of its blocks down a little off.
+
+The design simulator teleports every block onto its resting pose. The arm sets a block down
+within a few millimetres and a degree or two of it (docs/ROBOT.md). A structure whose blocks
+hold each other by millimetres stands in the first and falls in the second: the shipped
+policy's cheap designs, a deck whose centre of mass is past its cliff's edge, held by the end
+of the deck beside it, or a leaning block wedged between two decks.
+
+The check replays the structure in its building order in the design simulator, once for each
+block and each error of PLACEMENT_ERRORS: that block is placed off its pose by the error, the
+others where they belong. The structure tolerates the arm's errors when it succeeds (the
+ray-cast test) after every one of them. One block off at a time, by fixed errors, keeps the
+check deterministic and its cost at len(PLACEMENT_ERRORS) x N replays of N blocks.
+
+It is a predictor, measured on the shipped policy's designs of the robot benchmark's random
+widths, built as designed (`benchmarks/placement_tolerance.py`). On the 39 widths where the
+failures were traced it fails 12 of the 14 designs that the arm did not build and 2 of the 25
+that it built; on 20 widths first seen after it was written, 9 of 11 and 3 of 9. It does not
+judge the oracle's designs: 41 of 59 fail it, all through a deck set 3 mm off along the gap or
+turned by -2 degrees (on the 39), and the arm, which pushes shut the cracks between decks,
+builds every oracle design of its benchmarks.
+"""
+
+from __future__ import annotations
+
+from bridgecraft.blueprint import Instruction
+from bridgecraft.config import SceneConfig
+from bridgecraft.sim import BridgeSim
+
+# (along y in m, up in m, turned in degrees) by which one block is set down off its pose:
+# either way along the gap, turned either way, and let go from above its resting height.
+PLACEMENT_ERRORS = ((0.003, 0.0, 0.0), (-0.003, 0.0, 0.0), (0.0, 0.0, 2.0), (0.0, 0.0, -2.0),
+                    (0.0, 0.002, 0.0))
+
+
+def placement_tolerance(structure: list[Instruction], scene: SceneConfig, gap: float,
+                        center: float = 0.0) -> list[float]:
+    """For each block of `structure` (in its building order), the share of PLACEMENT_ERRORS
+    that, made on that block alone, leave a structure that succeeds."""
+    return [sum(_succeeds(structure, scene, gap, center, k, error) for error in PLACEMENT_ERRORS)
+            / len(PLACEMENT_ERRORS) for k in range(len(structure))]
+
+
+def tolerates_placement_errors(structure: list[Instruction], scene: SceneConfig, gap: float,
+                               center: float = 0.0) -> bool:
+    """Whether `structure` succeeds as designed and after each single-block placement error."""
+    return (_succeeds(structure, scene, gap, center, None, (0.0, 0.0, 0.0))
+            and all(_succeeds(structure, scene, gap, center, k, error)  # stops at the first fall
+                    for k in range(len(structure)) for error in PLACEMENT_ERRORS))
+
+
+def _succeeds(structure: list[Instruction], scene: SceneConfig, gap: float, center: float,
+              off: int | None, error: tuple[float, float, float]) -> bool:
+    sim = BridgeSim(scene, gap=gap, center=center)
+    for index, instruction in enumerate(structure):
+        dy, dz, turn = error if index == off else (0.0, 0.0, 0.0)
+        sim.place(instruction.block, instruction.y + dy, instruction.z + dz,
+                  instruction.angle + turn)
+    return sim.is_success()
