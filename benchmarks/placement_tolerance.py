@@ -17,13 +17,13 @@ import argparse
 import glob
 import json
 
+from robot_builds import PAPER_WIDTHS  # the benchmark's first rows; its random widths follow
+
 from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
 from bridgecraft.config import SceneConfig
 from bridgecraft.design.episode import OracleDesigner, run_design
 from bridgecraft.robot.margins import buildable_structure
 from bridgecraft.robot.tolerance import tolerates_placement_errors
-
-PAPER_WIDTHS = 3  # the benchmark's first rows; the random widths follow
 
 
 def tolerant(designer, width: float, center: float, scene: SceneConfig) -> bool | None:
@@ -46,8 +46,12 @@ def main() -> None:
     rows = []
     for path in paths:
         with open(path) as handle:
-            builds = json.load(handle)["builds"][PAPER_WIDTHS:]
+            builds = json.load(handle)["builds"][len(PAPER_WIDTHS):]
         for build in builds:
+            source = build.get("choice", {}).get("source", "own")  # older runs: no choice
+            if source != "own":
+                parser.error(f"{path} built a {source!r} design at width {build['width']}: "
+                             f"give runs made with --as-designed")
             if not build["design_success"]:
                 continue
             width, center = build["width"], build["center"]

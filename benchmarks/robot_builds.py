@@ -71,6 +71,8 @@ def main() -> None:
     parser.add_argument("--as-designed", action="store_true",
                         help="build the policy's own designs, unchecked (robot/design_choice.py)")
     args = parser.parse_args()
+    if args.as_designed and args.designer != "policy":
+        parser.error(f"--as-designed applies to --designer policy only, got {args.designer}")
     if args.designer == "policy":
         def choose(width, center):
             return choose_policy_design(width, center, args.checkpoint, args.as_designed)

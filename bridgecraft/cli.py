@@ -15,7 +15,9 @@ from bridgecraft.config import SceneConfig
 from bridgecraft.env.tasks import EVAL_EPISODES
 
 DEMO_WIDTHS = (0.10, 0.22, 0.32)  # the paper's real-robot cliff distances
-# The demo's arm builds the 10 cm bridge, the quickest of the three to build.
+# The demo's arm builds the 10 cm bridge, the quickest of the three to build. The shipped
+# policy's 10 cm design passes the placement-error check but the arm does not build it, so
+# the demo then builds the oracle's (docs/RESULTS.md).
 DEMO_BUILD_WIDTH = 0.10
 BUILD_VIDEO_STRIDE, BUILD_VIDEO_FPS = 3, 10  # frames are captured every 0.1 s of sim time
 EXIT_BAD_INPUT = 2
@@ -195,6 +197,10 @@ def _build(args) -> int:
     from bridgecraft.sim.render import IMAGE_SUFFIXES, VIDEO_SUFFIXES
 
     _check_paths((args.image, IMAGE_SUFFIXES), (args.video, VIDEO_SUFFIXES))
+    if args.as_designed and (args.blueprint is not None or args.designer != "policy"):
+        given = ("--blueprint" if args.blueprint is not None
+                 else f"--designer {args.designer}")
+        raise BadInput(f"--as-designed applies to --designer policy only, got {given}")
     scene = SceneConfig()
     try:
         choice = None

@@ -71,6 +71,33 @@ def test_bad_input_is_one_line(args, message, tmp_path):
     assert result.stdout == ""
 
 
+@pytest.mark.parametrize("args, given", [
+    (["--designer", "oracle"], "got --designer oracle"),
+    (["--blueprint", "b.json"], "got --blueprint"),
+])
+def test_as_designed_is_refused_where_nothing_is_checked(args, given, capsys):
+    assert main(["build", "--width", "0.2", "--as-designed", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(f"--as-designed applies to --designer policy only, {given}"), err
+
+
+def test_build_passes_the_policy_and_the_flag_to_the_choice(monkeypatch, capsys):
+    from bridgecraft.robot import design_choice
+
+    seen = []
+
+    def choose(width, center, checkpoint, as_designed, seed):
+        seen.append((width, center, checkpoint, as_designed, seed))
+        raise ValueError("stop here")  # reported as bad input, before any build
+
+    monkeypatch.setattr(design_choice, "choose_policy_design", choose)
+    for flags, as_designed in (([], False), (["--as-designed"], True)):
+        assert main(["build", "--width", "0.2", "--center", "0.01", "--seed", "3",
+                     *flags]) == 2
+        assert seen.pop() == (0.2, 0.01, designer.SHIPPED_MODEL, as_designed, 3)
+    assert "stop here" in capsys.readouterr().err
+
+
 def test_bad_path_writes_nothing(tmp_path):
     image = tmp_path / "dir_instead"
     image.mkdir()
@@ -95,7 +122,7 @@ def test_missing_shipped_model_is_one_clear_error(monkeypatch, tmp_path, capsys)
 def test_demo_designs_three_and_builds_one(tmp_path, capsys):
     """The README's main job: the shipped policy designs the paper's three bridges (the
     oracle's design is shown beside any that does not stand) and the arm builds the 10 cm
-    one (the oracle's too if the policy's does not stand built)."""
+    one that `bridgecraft build` chooses (the oracle's too if that does not stand built)."""
     assert main(["demo", "--out", str(tmp_path)]) == 0
     names = {p.name for p in tmp_path.iterdir()}
     for stem in ("bridge_10cm", "bridge_22cm", "bridge_32cm", "robot_build_10cm"):

@@ -51,7 +51,14 @@ def test_a_tolerant_design_is_built_as_designed():
     assert [i.block for i in chosen.structure] == [0]
 
 
+def test_a_structure_that_needs_a_temporary_support_is_not_tolerant(monkeypatch):
+    monkeypatch.setattr("bridgecraft.robot.tolerance.first_unsupported_block",
+                        lambda *args: 0)  # as if its first block did not stay on its own
+    assert not tolerates_placement_errors(CENTERED, SCENE, GAP)
+
+
 def test_a_fragile_design_is_replaced_by_the_cheapest_tolerant_sample():
+    assert tolerates_placement_errors(ON_A_DECK, SCENE, GAP)  # so that cheapest is tested
     samples = {1: ON_THE_EDGE, 2: ON_A_DECK, 3: CENTERED, 4: CENTERED}
     chosen = choose_design(GAP, 0.0, Scripted(ON_THE_EDGE), samples=4,
                            sampler=lambda seed: Scripted(samples[seed]))

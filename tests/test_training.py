@@ -101,16 +101,18 @@ def test_resume_continues_exactly(tmp_path, algo, workers):
     assert a["curriculum"] == b["curriculum"]
 
 
-def test_a_branch_record_names_its_snapshot_relative_to_the_repository(tmp_path, monkeypatch):
-    # Committed records must name the same file in every clone; outside paths stay whole.
+def test_a_branch_record_names_its_snapshot_relative_to_the_working_directory(tmp_path,
+                                                                              monkeypatch):
+    # Committed records must name the same file in every clone; outside paths are absolute.
     monkeypatch.chdir(tmp_path)
     assert _portable(tmp_path / "runs" / "a" / "checkpoint.pt") == "runs/a/checkpoint.pt"
     assert _portable(Path("runs/a/checkpoint.pt")) == "runs/a/checkpoint.pt"
     outside = tmp_path.parent / "elsewhere" / "checkpoint.pt"
-    assert _portable(outside) == str(outside)
+    assert _portable(outside) == str(outside.resolve())
+    assert _portable(Path("../elsewhere/checkpoint.pt")) == str(outside.resolve())
 
 
-def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path):
+def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path, monkeypatch):
     config = TrainConfig(**{**TINY, "snapshot_every": 2})
     straight, branched = tmp_path / "straight", tmp_path / "branched"
     train(config, straight, progress=False, max_iterations=4)
@@ -126,11 +128,13 @@ def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path):
         torch.testing.assert_close(a["policy"][key], b["policy"][key], rtol=0, atol=0)
     # A lower curriculum ceiling is taken; the networks' shape is not allowed to change.
     capped = TrainConfig(**{**TINY, "snapshot_every": 2, "curriculum_max": 0.5})
+    monkeypatch.chdir(tmp_path)  # as training runs from the repository root
     train(capped, tmp_path / "capped", progress=False, max_iterations=3,
           branch_from=straight / "snapshots" / "checkpoint_0002.pt")
     assert TrainConfig.load(tmp_path / "capped" / "config.json").curriculum_max == 0.5
     history = json.loads((tmp_path / "capped" / "branched_from.json").read_text())
     assert (history["iteration"], history["train_config"]["curriculum_max"]) == (2, 1.0)
+    assert history["snapshot"] == "straight/snapshots/checkpoint_0002.pt"
     # A branch of that branch keeps the whole history.
     train(capped, tmp_path / "again", progress=False, max_iterations=4,
           branch_from=tmp_path / "capped" / "checkpoint.pt")

@@ -226,12 +226,13 @@ def write_branch_record(run_dir: Path, snapshot: Path, saved: dict) -> None:
 
 
 def _portable(path: Path) -> str:
-    """The path relative to the working directory where it lies under it, so that a
-    committed record names the same file in every clone."""
+    """The path relative to the working directory where it lies under it (training runs from
+    the repository root, so a committed record names the same file in every clone), else
+    absolute."""
     try:
         return str(path.resolve().relative_to(Path.cwd().resolve()))
     except ValueError:
-        return str(path)
+        return str(path.resolve())
 
 
 def _run_of(snapshot: Path) -> Path:

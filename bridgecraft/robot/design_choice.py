@@ -1,12 +1,12 @@
 """Which design the arm builds: the policy's own, unless the arm's placement errors would
 bring it down (`robot/tolerance.py`).
 
-Then the policy's stochastic designs are tried, seeds 1 to SAMPLES: of those that stand and
-tolerate the errors, the one with the fewest blocks (the lowest seed among equals). Where none
-does, the fallback designer's (the oracle's) design, unchecked: the check is a predictor for
-the policy's designs, and the arm builds the oracle's flat decks on pillars (docs/RESULTS.md).
-The design MDP is the paper's throughout: this only picks among designs made in it, by what
-the arm can build.
+Then the policy's stochastic designs are tried, sampling seeds 1 to SAMPLES: of those that
+stand and tolerate the errors, the one with the fewest blocks (the lowest seed among equals).
+Where none does, the fallback designer's (the oracle's) design, unchecked: the check is a
+predictor for the policy's designs, and the arm builds the oracle's flat decks on pillars
+(docs/RESULTS.md). The design MDP is the paper's throughout: this only picks among designs
+made in it, by what the arm can build.
 """
 
 from __future__ import annotations
@@ -42,8 +42,9 @@ def choose_design(width: float, center: float, designer: Designer,
                   sampler: Callable[[int], Designer] | None = None, samples: int = SAMPLES,
                   fallback: Designer | None = None, scene: SceneConfig | None = None,
                   seed: int = 0) -> ChosenDesign:
-    """The design to build on a gap of `width` at `center`: `designer`'s own where it
-    tolerates the arm's errors, else the best of `samples` designs of `sampler(seed)`, else
+    """The design to build on a gap of `width` at `center` (each design episode reset with
+    `seed`): `designer`'s own where it tolerates the arm's errors, else the best of the
+    designs of `sampler(sample)` for samples 1 to `samples`, else
     `fallback`'s (unchecked), else `designer`'s own as it is. Without samples or a fallback,
     `designer`'s own, unchecked."""
     if samples < 0:
@@ -63,7 +64,8 @@ def choose_design(width: float, center: float, designer: Designer,
     alternatives = (sampler is not None and samples > 0) or fallback is not None
     chosen = candidate(designer, "own", check=alternatives)  # with none, nothing to check for
     if not chosen.tolerant and sampler is not None:
-        sampled = [candidate(sampler(seed), f"sample {seed}") for seed in range(1, samples + 1)]
+        sampled = [candidate(sampler(sample), f"sample {sample}")
+                   for sample in range(1, samples + 1)]
         tolerant = [each for each in sampled if each.tolerant]
         if tolerant:  # min keeps the first, the lowest seed, among equals
             chosen = min(tolerant, key=lambda each: each.outcome.blocks_used)

@@ -9,15 +9,21 @@ of the deck beside it, or a leaning block wedged between two decks.
 The check replays the structure in its building order in the design simulator, once for each
 block and each error of PLACEMENT_ERRORS: that block is placed off its pose by the error, the
 others where they belong. The structure tolerates the arm's errors when it succeeds (the
-ray-cast test) after every one of them. One block off at a time, by fixed errors, keeps the
-check deterministic and its cost at len(PLACEMENT_ERRORS) x N replays of N blocks.
+ray-cast test) after every one of them, and as designed, and when no block needs a temporary
+support in that order (`first_unsupported_block`). One block off at a time, by fixed errors,
+keeps the check deterministic and its cost at about len(PLACEMENT_ERRORS) x N replays of N
+blocks.
+
+It misses a failure that the design simulator's overlap rule hides: a block set into its
+neighbour's place is lifted clear there and may settle on the neighbour, tilted, which the
+ray-cast test accepts (the policy's two-deck 0.10 m design, docs/ROBOT.md).
 
 It is a predictor, measured on the shipped policy's designs of the robot benchmark's random
 widths, built as designed (`benchmarks/placement_tolerance.py`). On the 39 widths where the
 failures were traced it fails 12 of the 14 designs that the arm did not build and 2 of the 25
-that it built; on 20 widths first seen after it was written, 9 of 11 and 3 of 9. It does not
-judge the oracle's designs: 41 of 59 fail it, all through a deck set 3 mm off along the gap or
-turned by -2 degrees (on the 39), and the arm, which pushes shut the cracks between decks,
+that it built; on 20 widths first seen after it was written, 9 of 11 and 3 of 9 (before the
+temporary-support condition was added, which changes none of these). It does not judge the
+oracle's designs: 41 of 59 fail it, and the arm, which pushes shut the cracks between decks,
 builds every oracle design of its benchmarks.
 """
 
@@ -25,6 +31,7 @@ from __future__ import annotations
 
 from bridgecraft.blueprint import Instruction
 from bridgecraft.config import SceneConfig
+from bridgecraft.design.structure import first_unsupported_block
 from bridgecraft.sim import BridgeSim
 
 # (along y in m, up in m, turned in degrees) by which one block is set down off its pose:
@@ -43,8 +50,10 @@ def placement_tolerance(structure: list[Instruction], scene: SceneConfig, gap: f
 
 def tolerates_placement_errors(structure: list[Instruction], scene: SceneConfig, gap: float,
                                center: float = 0.0) -> bool:
-    """Whether `structure` succeeds as designed and after each single-block placement error."""
-    return (_succeeds(structure, scene, gap, center, None, (0.0, 0.0, 0.0))
+    """Whether `structure` can be built one block at a time without a temporary support (the
+    arm has none), and succeeds as designed and after each single-block placement error."""
+    return (first_unsupported_block(structure, scene, gap, center) is None
+            and _succeeds(structure, scene, gap, center, None, (0.0, 0.0, 0.0))
             and all(_succeeds(structure, scene, gap, center, k, error)  # stops at the first fall
                     for k in range(len(structure)) for error in PLACEMENT_ERRORS))
 
