@@ -44,9 +44,9 @@ def choose_design(width: float, center: float, designer: Designer,
                   seed: int = 0) -> ChosenDesign:
     """The design to build on a gap of `width` at `center` (each design episode reset with
     `seed`): `designer`'s own where it tolerates the arm's errors, else the best of the
-    designs of `sampler(sample)` for samples 1 to `samples`, else
-    `fallback`'s (unchecked), else `designer`'s own as it is. Without samples or a fallback,
-    `designer`'s own, unchecked."""
+    designs of `sampler(sample)` for samples 1 to `samples`, else `fallback`'s (unchecked),
+    else `designer`'s own as it is. Without samples or a fallback, `designer`'s own,
+    unchecked."""
     if samples < 0:
         raise ValueError(f"samples must be >= 0, got {samples}")
     scene = scene if scene is not None else SceneConfig()
