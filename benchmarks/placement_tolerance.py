@@ -21,18 +21,14 @@ from robot_builds import PAPER_WIDTHS  # the benchmark's first rows; its random 
 
 from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
 from bridgecraft.config import SceneConfig
-from bridgecraft.design.episode import OracleDesigner, run_design
-from bridgecraft.robot.margins import buildable_structure
-from bridgecraft.robot.tolerance import tolerates_placement_errors
+from bridgecraft.design.episode import OracleDesigner
+from bridgecraft.robot.design_choice import make_design
 
 
 def tolerant(designer, width: float, center: float, scene: SceneConfig) -> bool | None:
     """Whether the designer's structure tolerates the errors; None where it does not stand."""
-    outcome = run_design(width, designer, center=center, scene=scene)
-    if not outcome.success:
-        return None
-    structure = buildable_structure(outcome.instructions, scene, width, center)
-    return tolerates_placement_errors(structure, scene, width, center)
+    design = make_design(width, center, designer, scene=scene)
+    return design.tolerant if design.outcome.success else None
 
 
 def main() -> None:

@@ -53,12 +53,7 @@ def choose_design(width: float, center: float, designer: Designer,
     made = []
 
     def candidate(each: Designer, source: str, check: bool = True) -> ChosenDesign:
-        outcome = run_design(width, each, center=center, seed=seed, scene=scene)
-        structure = buildable_structure(outcome.instructions, scene, width, center)
-        tolerant = ((outcome.success and tolerates_placement_errors(structure, scene, width,
-                                                                    center))
-                    if check else None)
-        made.append(ChosenDesign(outcome, structure, tolerant, source, 0))
+        made.append(make_design(width, center, each, source, check, scene, seed))
         return made[-1]
 
     alternatives = (sampler is not None and samples > 0) or fallback is not None
@@ -72,6 +67,19 @@ def choose_design(width: float, center: float, designer: Designer,
     if not chosen.tolerant and fallback is not None:
         chosen = candidate(fallback, "fallback", check=False)
     return replace(chosen, tried=len(made))
+
+
+def make_design(width: float, center: float, designer: Designer, source: str = "own",
+                check: bool = True, scene: SceneConfig | None = None,
+                seed: int = 0) -> ChosenDesign:
+    """`designer`'s design and the structure the arm would build of it, with whether that
+    stands and tolerates the arm's placement errors (None: not `check`ed)."""
+    scene = scene if scene is not None else SceneConfig()
+    outcome = run_design(width, designer, center=center, seed=seed, scene=scene)
+    structure = buildable_structure(outcome.instructions, scene, width, center)
+    tolerant = ((outcome.success and tolerates_placement_errors(structure, scene, width, center))
+                if check else None)
+    return ChosenDesign(outcome, structure, tolerant, source, 1)
 
 
 def choose_policy_design(width: float, center: float, checkpoint: str | Path,
