@@ -103,6 +103,34 @@ def test_still_means_still():
     assert moved < 5e-3
 
 
+
+@pytest.mark.parametrize("joint", sorted(CONFIGS))
+def test_settle_speeds_are_the_maxima_over_blocks_in_the_valley(joint):
+    """The stillness test's speeds: highest norms of `block_velocities` over active blocks."""
+    sim = BridgeSim(CONFIGS[joint], gap=0.30)
+    rng = np.random.default_rng(0)
+    exact = joint == "planar"  # free joints' world-frame angular velocity is rotated
+    for _ in range(300):
+        sim.active[:] = rng.random(sim.config.num_blocks) < 0.5
+        sim.data.qvel[:] = rng.normal(size=sim.model.nv) * 10.0 ** rng.integers(-9, 2)
+        velocities = sim.block_velocities()[sim.active]
+        linear, angular, rise = sim._speeds()
+        if not sim.active.any():
+            assert (linear, angular, rise) == (0.0, 0.0, 0.0)
+            continue
+        expected = (np.linalg.norm(velocities[:, :3], axis=1).max(),
+                    np.linalg.norm(velocities[:, 3:], axis=1).max(), velocities[:, 2].max())
+        if exact:
+            assert (linear, angular, rise) == expected
+        else:
+            assert (linear, angular, rise) == pytest.approx(expected, rel=1e-12)
+    sim.active[:] = False
+    sim.active[2] = True
+    sim.data.qvel[sim.ids.dof_adr[2]] = np.nan  # a diverged block reads as moving
+    assert all(math.isnan(speed) for speed in sim._speeds())
+    sim.active[2] = False
+    assert sim._speeds() == (0.0, 0.0, 0.0)  # a NaN outside the valley is not looked at
+
 def test_reset_action_returns_block_to_staging():
     sim = BridgeSim(gap=0.20)
     sim.place(0, 0.0, 0.145, 0.0)

@@ -62,6 +62,7 @@ class BridgeSim:
                                      self.config.block_thickness]) / 2
         self._bound_radius = float(np.linalg.norm(self._block_half))
         self._lin_idx, self._ang_idx = self._velocity_indices()
+        self._dof_starts = self.ids.dof_adr.tolist()
         self.reset(gap, center, seed)
 
     # ------------------------------------------------------------------ episode
@@ -234,11 +235,15 @@ class BridgeSim:
     def _penetrates(self, geom: int, obstacles: list[int]) -> bool:
         mujoco.mj_kinematics(self.model, self.data)
         tolerance = self.config.penetration_tolerance
-        position = self.data.geom_xpos[geom]
+        # Python floats: numpy's per-call overhead made this rejection cost more than the
+        # distance queries it saves (lifting runs it once per lift_step).
+        centres, bounds = self.data.geom_xpos.tolist(), self.model.geom_rbound.tolist()
+        x, y, z = centres[geom]
         for other in obstacles:
             if other != self.ids.floor_geom:  # cheap bounding-sphere rejection
-                reach = self._bound_radius + self.model.geom_rbound[other]
-                if np.sum((self.data.geom_xpos[other] - position) ** 2) > reach * reach:
+                reach = self._bound_radius + bounds[other]
+                dx, dy, dz = centres[other][0] - x, centres[other][1] - y, centres[other][2] - z
+                if dx * dx + dy * dy + dz * dz > reach * reach:
                     continue
             if mujoco.mj_geomDistance(self.model, self.data, geom, other, 0.0, None) < -tolerance:
                 return True
@@ -261,24 +266,53 @@ class BridgeSim:
         return lift
 
     def _speeds(self) -> tuple[float, float, float]:
-        """Highest linear, angular and upward speed over the blocks in the valley."""
-        if not self.active.any():
+        """Highest linear, angular and upward speed over the blocks in the valley.
+
+        Settling calls this at every check, one per two physics steps by default, so it works
+        on Python floats: on 7 blocks numpy's per-call overhead cost more than half as much as
+        the physics (docs/BENCHMARKS.md). The maxima are taken over squared speeds and then
+        rooted; the square root is monotonic, so the figures are exactly the maxima of the
+        blocks' velocity norms (a test holds them to it).
+        A NaN anywhere in the valley reads as moving, so a diverged scene still runs to the
+        step cap, where `_settle` raises."""
+        active_blocks = self.active.tolist()
+        if not any(active_blocks):
             return 0.0, 0.0, 0.0
-        qvel, active = self.data.qvel, self.active
-        linear_velocity = qvel[self._lin_idx[active]]
-        linear = np.linalg.norm(linear_velocity, axis=1)
-        angular = np.linalg.norm(qvel[self._ang_idx[active]], axis=1)
-        return float(linear.max()), float(angular.max()), float(linear_velocity[:, -1].max())
+        qvel = self.data.qvel.tolist()
+        linear2 = angular2 = 0.0
+        rise = -math.inf
+        diverged = 0.0  # sums every squared speed: NaN exactly when one of them is
+        planar = self.config.joint == "planar"
+        for dof, active in zip(self._dof_starts, active_blocks):
+            if not active:
+                continue
+            if planar:  # dofs: slide y, slide z, hinge x
+                vy, up, wx = qvel[dof:dof + 3]
+                lin, ang = vy * vy + up * up, wx * wx
+            else:  # free joint dofs: linear xyz, angular xyz
+                vx, vy, up, wx, wy, wz = qvel[dof:dof + 6]
+                lin, ang = vx * vx + vy * vy + up * up, wx * wx + wy * wy + wz * wz
+            if lin > linear2:
+                linear2 = lin
+            if ang > angular2:
+                angular2 = ang
+            if up > rise:
+                rise = up
+            diverged += lin + ang
+        if math.isnan(diverged):
+            return math.nan, math.nan, math.nan
+        return math.sqrt(linear2), math.sqrt(angular2), rise
 
     def _settle(self, step_budget: int) -> tuple[int, bool, float]:
         """Step until still at `still_checks` consecutive checks.
 
         Returns (steps, cap_hit, peak upward speed seen at the checks)."""
         config = self.config
+        interval = config.check_interval_steps
         steps = still_checks = 0
         peak = 0.0
         while steps < step_budget:
-            chunk = min(config.check_interval_steps, step_budget - steps)
+            chunk = min(interval, step_budget - steps)
             mujoco.mj_step(self.model, self.data, nstep=chunk)
             steps += chunk
             linear, angular, rise = self._speeds()
