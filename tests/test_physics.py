@@ -103,7 +103,6 @@ def test_still_means_still():
     assert moved < 5e-3
 
 
-
 @pytest.mark.parametrize("joint", sorted(CONFIGS))
 def test_settle_speeds_are_the_maxima_over_blocks_in_the_valley(joint):
     """The stillness test's speeds: highest norms of `block_velocities` over active blocks."""
@@ -130,6 +129,7 @@ def test_settle_speeds_are_the_maxima_over_blocks_in_the_valley(joint):
     assert all(math.isnan(speed) for speed in sim._speeds())
     sim.active[2] = False
     assert sim._speeds() == (0.0, 0.0, 0.0)  # a NaN outside the valley is not looked at
+
 
 def test_reset_action_returns_block_to_staging():
     sim = BridgeSim(gap=0.20)
