@@ -8,7 +8,9 @@ export MUJOCO_GL ?= egl
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
-	$(PYTHON) -m pip install --quiet --upgrade pip
+	# A fresh venv's bundled setuptools may predate what pyproject.toml needs (or, on newer
+	# Pythons, be absent); tests/test_wheel.py builds a wheel with it, offline.
+	$(PYTHON) -m pip install --quiet --upgrade pip setuptools wheel
 	# CPU build of torch first, by exact version: a bare `torch` requirement would pull
 	# a multi-GB CUDA build.
 	$(PYTHON) -m pip install --quiet torch==2.13.0
@@ -18,11 +20,12 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/bridgecraft demo --out out
 
+# One pytest worker per core (pytest-xdist): the tests are single-threaded simulations.
 test: $(STAMP)
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q -n auto
 
 test-fast: $(STAMP)
-	$(PYTHON) -m pytest -q -m "not slow"
+	$(PYTHON) -m pytest -q -n auto -m "not slow"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check bridgecraft tests benchmarks

@@ -1,4 +1,4 @@
-"""How well the placement-error check (`robot/tolerance.py`) predicts the arm's failures.
+"""How well the placement-error check (`design/tolerance.py`) predicts the arm's failures.
 
     .venv/bin/python benchmarks/placement_tolerance.py [--json docs/placement_tolerance.json]
         [BENCHMARK.json ...]  (default: docs/robot_builds_policy_as_designed*.json)
@@ -19,10 +19,10 @@ import json
 
 from robot_builds import PAPER_WIDTHS  # the benchmark's first rows; its random widths follow
 
-from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
 from bridgecraft.config import SceneConfig
-from bridgecraft.design.episode import OracleDesigner
-from bridgecraft.robot.design_choice import make_design
+from bridgecraft.designers import OracleDesigner, make_design
+from bridgecraft.designers.policy import PolicyDesigner
+from bridgecraft.shipped import shipped_model_path
 
 
 def tolerant(designer, width: float, center: float, scene: SceneConfig) -> bool | None:
@@ -34,7 +34,7 @@ def tolerant(designer, width: float, center: float, scene: SceneConfig) -> bool 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("benchmarks", nargs="*")
-    parser.add_argument("--checkpoint", default=str(SHIPPED_MODEL))
+    parser.add_argument("--checkpoint", default=str(shipped_model_path()))
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
     paths = args.benchmarks or sorted(glob.glob("docs/robot_builds_policy_as_designed*.json"))

@@ -24,13 +24,12 @@ import time
 
 import numpy as np
 
-from bridgecraft.agents.designer import SHIPPED_MODEL
 from bridgecraft.config import SceneConfig, TaskConfig
-from bridgecraft.design.episode import make_designer
 from bridgecraft.design.structure import first_unsupported_block
+from bridgecraft.designers import choose_design, choose_policy_design, make_designer
 from bridgecraft.env.tasks import gap_range
-from bridgecraft.robot.design_choice import choose_design, choose_policy_design
-from bridgecraft.robot.executor import Builder
+from bridgecraft.robot.build import Builder
+from bridgecraft.shipped import shipped_model_path
 
 PAPER_WIDTHS = (0.10, 0.22, 0.32)
 
@@ -67,9 +66,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", default=None)
     parser.add_argument("--designer", choices=["oracle", "policy"], default="oracle")
-    parser.add_argument("--checkpoint", default=str(SHIPPED_MODEL))
+    parser.add_argument("--checkpoint", default=str(shipped_model_path()))
     parser.add_argument("--as-designed", action="store_true",
-                        help="build the policy's own designs, unchecked (robot/design_choice.py)")
+                        help="build the policy's own designs, unchecked (designers/choice.py)")
     args = parser.parse_args()
     if args.as_designed and args.designer != "policy":
         parser.error(f"--as-designed applies to --designer policy only, got {args.designer}")

@@ -7,8 +7,27 @@ rotated `angle` degrees about x. A blueprint is a list of instructions, JSON-ser
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Literal
+
+# An instruction is a deck or a pillar only when its angle is exactly on 0 or +-90 degrees
+# (designs snap settled angles onto the grid); this absorbs only float rounding.
+KIND_TOLERANCE = 1e-9  # on the sine or cosine of the angle
+
+Kind = Literal["deck", "pillar", "leaning"]
+
+
+def kind_of(angle: float) -> Kind:
+    """What a block at `angle` degrees about x is: a deck (lying across the valley), a pillar
+    (upright) or leaning (anything between)."""
+    radians = math.radians(angle)
+    if math.isclose(math.sin(radians), 0.0, abs_tol=KIND_TOLERANCE):
+        return "deck"
+    if math.isclose(math.cos(radians), 0.0, abs_tol=KIND_TOLERANCE):
+        return "pillar"
+    return "leaning"
 
 
 @dataclass(frozen=True)
@@ -17,6 +36,11 @@ class Instruction:
     y: float
     z: float
     angle: float  # degrees about x: 0 lies flat across the valley, +-90 stands upright
+
+    @property
+    def kind(self) -> Kind:
+        """"deck", "pillar" or "leaning" (`kind_of`)."""
+        return kind_of(self.angle)
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -21,11 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design import min_blocks_or_none
-from bridgecraft.design.episode import run_design
+from bridgecraft.designers import run_design
+from bridgecraft.designers.policy import PolicyDesigner
 from bridgecraft.env.tasks import gap_range
+from bridgecraft.shipped import shipped_model_path
 from bridgecraft.sim.render import save_video
 
 BRIDGE_SIZES = (1, 3, 5, 7)
@@ -77,7 +78,7 @@ def montage(outcome, steps: list[int], path: Path, oracle_blocks: int | None) ->
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--checkpoint", type=Path, default=SHIPPED_MODEL)
+    parser.add_argument("--checkpoint", type=Path, default=shipped_model_path())
     parser.add_argument("--out", type=Path, default=Path("docs/images"))
     parser.add_argument("--gif-blocks", type=int, nargs="*", default=[3, 5])
     parser.add_argument("--step", type=float, default=SWEEP_STEP, help="m between widths")

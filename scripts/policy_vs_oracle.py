@@ -20,10 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from bridgecraft.agents.checkpoint import load_policy_and_tasks
-from bridgecraft.agents.designer import SHIPPED_MODEL, PolicyDesigner
-from bridgecraft.design.episode import OracleDesigner, run_design
+from bridgecraft.designers import OracleDesigner, run_design
+from bridgecraft.designers.policy import PolicyDesigner
 from bridgecraft.env import case_set
 from bridgecraft.env.tasks import EVAL_EPISODES
+from bridgecraft.shipped import shipped_model_path
 
 
 def compare(checkpoint: Path, cases: str, episodes: int) -> dict:
@@ -51,7 +52,7 @@ def compare(checkpoint: Path, cases: str, episodes: int) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--checkpoint", type=Path, default=SHIPPED_MODEL)
+    parser.add_argument("--checkpoint", type=Path, default=shipped_model_path())
     parser.add_argument("--cases", choices=["hard", "all"], default="hard")
     parser.add_argument("--episodes", type=int, default=EVAL_EPISODES)
     parser.add_argument("--json", type=Path)

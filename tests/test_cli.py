@@ -1,5 +1,6 @@
 """CLI smoke tests and bad input: one clear line, exit status 2, no traceback."""
 
+import argparse
 import json
 import subprocess
 import sys
@@ -7,9 +8,9 @@ import sys
 import imageio.v3 as iio
 import pytest
 
-from bridgecraft.agents import designer
-from bridgecraft.cli import main
+from bridgecraft.cli import build_parser, main
 from bridgecraft.config import TaskConfig
+from bridgecraft.designers import policy
 
 
 def run_cli(*args):
@@ -29,10 +30,11 @@ def test_design_json(capsys):
         0.05 + 0.1 + 1.5 * out["flatness"] + 0.1 * (1 - 3 / 7))
 
 
+@pytest.mark.slow
 def test_build_json_says_which_design_the_arm_built(capsys):
     assert main(["build", "--width", "0.075", "--designer", "oracle", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    # Only the policy's designs are checked and replaced (robot/design_choice.py).
+    # Only the policy's designs are checked and replaced (designers/choice.py).
     assert out["choice"] == {"designer": "oracle", "source": "own", "tolerant": None,
                              "designs_tried": 1, "design_blocks": 1}
     assert out["success"] and out["blocks_used"] == 1 and len(out["structure"]) == 1
@@ -82,7 +84,7 @@ def test_as_designed_is_refused_where_nothing_is_checked(args, given, capsys):
 
 
 def test_build_passes_the_policy_and_the_flag_to_the_choice(monkeypatch, capsys):
-    from bridgecraft.robot import design_choice
+    from bridgecraft.designers import choice as design_choice
 
     seen = []
 
@@ -94,7 +96,7 @@ def test_build_passes_the_policy_and_the_flag_to_the_choice(monkeypatch, capsys)
     for flags, as_designed in (([], False), (["--as-designed"], True)):
         assert main(["build", "--width", "0.2", "--center", "0.01", "--seed", "3",
                      *flags]) == 2
-        assert seen.pop() == (0.2, 0.01, designer.SHIPPED_MODEL, as_designed, 3)
+        assert seen.pop() == (0.2, 0.01, policy.shipped_model_path(), as_designed, 3)
     assert "stop here" in capsys.readouterr().err
 
 
@@ -112,10 +114,85 @@ def test_design_uses_the_shipped_model_by_default(capsys):
 
 
 def test_missing_shipped_model_is_one_clear_error(monkeypatch, tmp_path, capsys):
-    monkeypatch.setattr(designer, "SHIPPED_MODEL", tmp_path / "gone.pt")
+    monkeypatch.setattr(policy, "shipped_model_path", lambda: tmp_path / "gone.pt")
     assert main(["design", "--width", "0.10"]) == 2
     assert "gone.pt is missing; pass --checkpoint PATH or --designer oracle" in (
         capsys.readouterr().err)
+
+
+@pytest.mark.parametrize("command, designer", [
+    ("design", "oracle"), ("design", "policy"), ("build", "oracle"),
+])
+def test_a_valley_off_the_action_grid_is_refused_for_every_designer(command, designer):
+    """The oracle once refused it in its own words and the policy ran a failed episode: now
+    the environment refuses it before any designer starts."""
+    result = run_cli(command, "--width", "0.22", "--center", "5", "--designer", designer)
+    assert result.returncode == 2 and result.stdout == ""
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr
+    assert "center 5.0 m" in lines[0] and "y range [-0.35, 0.35] m" in lines[0]
+    assert "center must be in [-0.240, 0.240] m" in lines[0]
+
+
+def test_a_valley_on_the_grid_edge_is_designed(capsys):
+    assert main(["design", "--width", "0.22", "--center", "0.24", "--designer", "oracle",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["center"] == 0.24
+
+
+@pytest.fixture
+def fake_training(monkeypatch):
+    """Stands in for the training run: records its configuration."""
+    seen = []
+
+    def train(config, out, **kwargs):
+        seen.append(config)
+        return {"iterations": 0}
+
+    monkeypatch.setattr("bridgecraft.agents.train.train", train)
+    return seen
+
+
+def test_train_workers_0_steps_the_environments_in_process(fake_training, tmp_path, capsys):
+    assert main(["train", "--out", str(tmp_path / "run"), "--workers", "0"]) == 0
+    assert fake_training.pop().workers == 0
+    train = dict(_subparsers(build_parser()))["train"]
+    workers = next(a for a in train._actions if "--workers" in a.option_strings)
+    assert "0 to step every environment in this process" in workers.help
+
+
+@pytest.mark.parametrize("workers", ["-1", "33"])
+def test_train_workers_out_of_range_is_refused(workers, fake_training, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["train", "--out", str(out), "--workers", workers]) == 2
+    assert f"--workers must be in [0, 32] (0: in this process; at most --num-envs), got " \
+           f"{workers}" in capsys.readouterr().err
+    assert not fake_training and not out.exists()
+
+
+def test_evaluate_without_checkpoint_evaluates_the_shipped_model(capsys):
+    assert main(["evaluate", "--episodes", "2", "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    assert figures["checkpoint"] == str(policy.shipped_model_path())
+    assert figures["cases"] == "hard"
+
+
+def _subparsers(parser):
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield name, sub
+                for subname, subsub in _subparsers(sub):
+                    yield f"{name} {subname}", subsub
+
+
+def test_every_option_of_every_command_has_help():
+    missing = [f"{name} {action.option_strings or action.dest}"
+               for name, sub in _subparsers(build_parser()) for action in sub._actions
+               if not isinstance(action, (argparse._HelpAction, argparse._SubParsersAction))
+               and not action.help]
+    assert len(list(_subparsers(build_parser()))) == 10
+    assert not missing, missing
 
 
 @pytest.mark.slow
@@ -137,6 +214,7 @@ def test_demo_designs_three_and_builds_one(tmp_path, capsys):
     assert "BUILT by the arm" in out
 
 
+@pytest.mark.slow
 def test_bench_env_smoke():
     result = run_cli("bench", "env", "--seconds", "0.5", "--workers", "1", "--json")
     assert result.returncode == 0, result.stderr

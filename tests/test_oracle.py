@@ -72,7 +72,8 @@ def test_oracle_sweep_500_widths():
 
 def test_oracle_is_minimal_among_flat_bridges_only():
     """A ramp passes the paper's success test too: on a 5-block gap, a T with one block tilted
-    from each cliff onto the deck stands with 4 (docs/RESULTS.md, scripts/ramp_bridges.py)."""
+    from each cliff onto the deck stands with 4 (docs/results/strategies.md,
+    scripts/ramp_bridges.py)."""
     env = BridgeEnv()
     gap = 0.30
     assert min_blocks(gap, 0.0, env.scene, env.task) == 5

@@ -10,21 +10,10 @@ import pytest
 from bridgecraft.blueprint import Instruction, load_blueprint, save_blueprint
 from bridgecraft.config import SceneConfig
 from bridgecraft.design import design
-from bridgecraft.robot.executor import (
-    ABUT_CLEARANCE,
-    BRIDGE_CAMERA_SIZE,
-    CLIFF_SPOT_INSET,
-    HELD_END_FROM,
-    HELD_MIN_POINTS,
-    HELD_TOP_BAND,
+from bridgecraft.robot.build import Builder, effective_targets
+from bridgecraft.robot.cracks import deck_joints
+from bridgecraft.robot.grasps import (
     LYING_ACROSS,
-    PLACE_APPROACHES,
-    SLIDE_LIFT,
-    STAND_IN_CLEARANCE,
-    UPRIGHT_GRIP_BELOW_TOP,
-    Builder,
-    deck_joints,
-    effective_targets,
     placement_grasps,
     pre_place_moves,
     rotation_x,
@@ -32,6 +21,7 @@ from bridgecraft.robot.executor import (
     square_top_down,
 )
 from bridgecraft.robot.ik import ArmIK
+from bridgecraft.robot.params import BUILD_PARAMS
 from bridgecraft.robot.perception import (
     DepthCamera,
     detect_blocks,
@@ -41,6 +31,17 @@ from bridgecraft.robot.perception import (
 )
 from bridgecraft.robot.planner import CollisionChecker, HeldBlock, plan
 from bridgecraft.robot.scene import build_robot_scene, staging_region
+
+ABUT_CLEARANCE = BUILD_PARAMS.abut_clearance
+BRIDGE_CAMERA_SIZE = BUILD_PARAMS.bridge_camera_size
+CLIFF_SPOT_INSET = BUILD_PARAMS.cliff_spot_inset
+HELD_END_FROM = BUILD_PARAMS.held_end_from
+HELD_MIN_POINTS = BUILD_PARAMS.held_min_points
+HELD_TOP_BAND = BUILD_PARAMS.held_top_band
+PLACE_APPROACHES = BUILD_PARAMS.place_approaches
+SLIDE_LIFT = BUILD_PARAMS.slide_lift
+STAND_IN_CLEARANCE = BUILD_PARAMS.stand_in_clearance
+UPRIGHT_GRIP_BELOW_TOP = BUILD_PARAMS.upright_grip_below_top
 
 SCENE = SceneConfig()
 HOME = np.array([0, np.pi, np.pi, 0, np.pi, 0])
@@ -262,6 +263,7 @@ def test_blueprint_with_a_missing_block_is_refused():
         effective_targets([Instruction(9, 0.0, 0.145, 0.0)], SCENE, 0.10, 0.0)
 
 
+@pytest.mark.slow
 def test_unreachable_target_is_a_reported_failure():
     builder = Builder(SCENE, 0.10)
     report = builder.build([Instruction(0, 0.0, 0.9, 0.0)])  # 90 cm above the gap
@@ -282,6 +284,7 @@ def test_stand_ins_for_a_pillar_near_a_cliff():
     assert narrow._stand_ins(np.array([0.0, 0.02, 0.06])) == []
 
 
+@pytest.mark.slow
 def test_pillar_with_no_room_for_the_sideways_hand_is_carried_upright(monkeypatch):
     # The T of a 10.9 cm gap: its pillar's faces are 3 cm from both cliffs, where neither
     # the sideways hand nor a stand-in fits; it is stood up on a cliff top, regrasped
@@ -414,6 +417,7 @@ def test_leaning_block_is_grasped_square_to_its_upper_face():
                    for direction, _, _ in pre_place_moves(approach))
 
 
+@pytest.mark.slow
 def test_places_a_block_leaning_off_the_cliff():
     # From the policy's 0.32 m design: a block at 45 degrees, its lower end on the left
     # cliff top, its underside on the end of a deck that a pillar holds up. The supports

@@ -6,8 +6,8 @@ import pytest
 
 from bridgecraft.blueprint import Instruction
 from bridgecraft.config import SceneConfig
-from bridgecraft.robot.design_choice import choose_design
-from bridgecraft.robot.tolerance import placement_tolerance, tolerates_placement_errors
+from bridgecraft.design.tolerance import placement_tolerance, tolerates_placement_errors
+from bridgecraft.designers.choice import choose_design
 
 SCENE = SceneConfig()
 GAP = 0.107  # the cliffs' edges at +-0.0535 m; a deck (0.12 m) spans it with 13 mm to spare
@@ -24,9 +24,9 @@ def test_a_deck_with_millimetres_on_a_cliff_does_not_tolerate_the_arms_errors(mo
     assert not tolerates_placement_errors(ON_THE_EDGE, SCENE, GAP)
     assert placement_tolerance(ON_THE_EDGE, SCENE, GAP)[0] < 1.0
     # Which way matters: 3 mm to the left takes it off the right cliff, to the right does not.
-    monkeypatch.setattr("bridgecraft.robot.tolerance.PLACEMENT_ERRORS", ((-0.003, 0.0, 0.0),))
+    monkeypatch.setattr("bridgecraft.design.tolerance.PLACEMENT_ERRORS", ((-0.003, 0.0, 0.0),))
     assert placement_tolerance(ON_THE_EDGE, SCENE, GAP) == [0.0]
-    monkeypatch.setattr("bridgecraft.robot.tolerance.PLACEMENT_ERRORS", ((0.003, 0.0, 0.0),))
+    monkeypatch.setattr("bridgecraft.design.tolerance.PLACEMENT_ERRORS", ((0.003, 0.0, 0.0),))
     assert tolerates_placement_errors(ON_THE_EDGE, SCENE, GAP)
 
 
@@ -52,7 +52,7 @@ def test_a_tolerant_design_is_built_as_designed():
 
 
 def test_a_structure_that_needs_a_temporary_support_is_not_tolerant(monkeypatch):
-    monkeypatch.setattr("bridgecraft.robot.tolerance.first_unsupported_block",
+    monkeypatch.setattr("bridgecraft.design.tolerance.first_unsupported_block",
                         lambda *args: 0)  # as if its first block did not stay on its own
     assert not tolerates_placement_errors(CENTERED, SCENE, GAP)
 

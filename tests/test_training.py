@@ -17,6 +17,7 @@ from bridgecraft.agents.evaluate import evaluate
 from bridgecraft.agents.rollout import ParallelEnvs, collect
 from bridgecraft.agents.train import _portable, make_policy, train
 from bridgecraft.agents.train_config import TrainConfig
+from bridgecraft.cli import main
 from bridgecraft.config import TaskConfig
 
 TINY = dict(num_envs=4, n_steps=8, n_minibatches=2, n_epochs=1, ppg_aux_epochs=1,
@@ -83,7 +84,8 @@ def progress_rows(run_dir):
                 for row in csv.DictReader(handle)]
 
 
-@pytest.mark.parametrize("algo, workers", [("ppg", 0), ("ppo", 2)])
+@pytest.mark.parametrize("algo, workers", [
+    ("ppg", 0), pytest.param("ppo", 2, marks=pytest.mark.slow)])
 def test_resume_continues_exactly(tmp_path, algo, workers):
     config = TrainConfig(algo=algo, **{**TINY, "workers": workers})
     straight, resumed = tmp_path / "straight", tmp_path / "resumed"
@@ -112,6 +114,7 @@ def test_a_branch_record_names_its_snapshot_relative_to_the_working_directory(tm
     assert _portable(Path("../elsewhere/checkpoint.pt")) == str(outside.resolve())
 
 
+@pytest.mark.slow
 def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path, monkeypatch):
     config = TrainConfig(**{**TINY, "snapshot_every": 2})
     straight, branched = tmp_path / "straight", tmp_path / "branched"
@@ -238,6 +241,7 @@ def run_cli(*args):
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_cli_train_evaluate_design_plot(tmp_path):
     run = tmp_path / "run"
     sets = [f"--set={k}={json.dumps(v)}" for k, v in TINY.items() if k != "workers"]
@@ -276,10 +280,12 @@ def test_cli_train_evaluate_design_plot(tmp_path):
     (["evaluate", "--checkpoint", "/none/model.pt"], "does not exist"),
     (["design", "--width", "0.2", "--checkpoint", "/none/model.pt"], "does not exist"),
 ])
-def test_cli_bad_training_input(args, message):
-    result = run_cli(*args)
-    assert result.returncode == 2
-    assert message in result.stderr and "Traceback" not in result.stderr
+def test_cli_bad_training_input(args, message, capsys):
+    # In process: `main` is what the console script runs, and a refusal that escaped it as
+    # an exception would fail here with its traceback.
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
 
 
 def test_ablation_schedule_puts_ppg_shared_seeds_first():
@@ -302,6 +308,7 @@ def test_ablation_table_means_only_finished_seeds():
     assert "| none finished | 0 |" in format_table({"episodes": 100, "rows": [only_unfinished]})
 
 
+@pytest.mark.slow
 def test_cli_ablation_runs_every_variant_and_writes_the_table(tmp_path):
     sets = [f"--set={k}={json.dumps(v)}" for k, v in TINY.items() if k != "total_steps"]
     result = run_cli("ablation", "--out", str(tmp_path), "--total-steps", "32", "--seeds", "0",

@@ -1,38 +1,29 @@
-"""A trained blueprint policy as a designer (the closed-loop Designer interface)."""
+"""Deprecated shim, kept for one release: the policy designer moved to
+`bridgecraft.designers.policy`.
 
-from __future__ import annotations
+The import of the new module is lazy, inside `__getattr__`: `agents` sits below the composition
+layer, so importing this module must not import it (tests/test_layers.py lets a module marked
+`__deprecated_for__` import its new home, lazily, and nothing else upwards).
+"""
 
-from pathlib import Path
+import warnings
 
-import numpy as np
-import torch
-
-from bridgecraft.agents.checkpoint import load_policy
-from bridgecraft.env import BridgeEnv
-
-# The trained model shipped in the repository (models/README.md says how it was trained);
-# `bridgecraft design`, `build` and `demo` use it unless told otherwise.
-SHIPPED_MODEL = Path(__file__).resolve().parents[2] / "models" / "ppg_shared.pt"
+__deprecated_for__ = "bridgecraft.designers.policy"
+_MOVED = ("PolicyDesigner",)
 
 
-class PolicyDesigner:
-    """Acts for the whole horizon, deterministically unless `stochastic`."""
+def __getattr__(name: str):
+    if name == "SHIPPED_MODEL":  # was a constant; the shipped model is now package data
+        from bridgecraft.shipped import shipped_model_path
 
-    name = "policy"
+        warnings.warn(f"{__name__}.SHIPPED_MODEL is deprecated; call "
+                      f"bridgecraft.shipped.shipped_model_path()", DeprecationWarning,
+                      stacklevel=2)
+        return shipped_model_path()
+    if name not in _MOVED:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from bridgecraft.designers import policy as new_home
 
-    def __init__(self, checkpoint: str | Path, stochastic: bool = False, seed: int = 0):
-        self.checkpoint = Path(checkpoint)
-        self.deterministic = not stochastic
-        self.seed = seed
-        self.policy = None
-
-    def start(self, env: BridgeEnv) -> None:
-        grids = env.task
-        if self.policy is None:
-            self.policy = load_policy(self.checkpoint, grids.y_grid.count, grids.z_grid.count,
-                                      grids.angle_grid.count)
-        torch.manual_seed(self.seed)
-
-    def act(self, observation: np.ndarray) -> np.ndarray:
-        obs = torch.from_numpy(observation).unsqueeze(0)
-        return self.policy.act(obs, deterministic=self.deterministic)[0][0].numpy()
+    warnings.warn(f"{__name__}.{name} is deprecated; import it from {__deprecated_for__}",
+                  DeprecationWarning, stacklevel=2)
+    return getattr(new_home, name)

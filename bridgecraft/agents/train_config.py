@@ -31,7 +31,7 @@ class TrainConfig:
     length_scale: float = 1.0  # policy input lengths x this; 1: the paper's metres (PolicyConfig)
     curriculum: bool = True  # False: hard cases with fixed probability 0.91
     # The highest hard-case probability the curriculum reaches. At 1.0 the last stretch of a
-    # run sees hard cases only and forgets the narrow gaps (docs/RESULTS.md); 0.91 is where
+    # run sees hard cases only and forgets the narrow gaps (docs/results/policy.md); 0.91 is where
     # the paper's +0.1 steps from 0.01 stop below 1, and its fixed-p ablation's value.
     curriculum_max: float = 1.0
     total_steps: int = 20_000_000  # the paper's budget

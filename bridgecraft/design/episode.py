@@ -1,107 +1,23 @@
-"""Run a designer in the environment for one gap and report what it built."""
+"""Deprecated shim, kept for one release: the design episode moved to `bridgecraft.designers`
+(`bridgecraft.designers.episode`, `.protocol`, `.oracle`, `.registry`).
 
-from __future__ import annotations
+The import of the new package is lazy, inside `__getattr__`: `design` sits below `env` and the
+composition layer, so importing this module must not import them (tests/test_layers.py lets a
+module marked `__deprecated_for__` import its new home, lazily, and nothing else upwards).
+"""
 
-from dataclasses import dataclass, field
-from typing import Protocol
+import warnings
 
-import numpy as np
-
-from bridgecraft.blueprint import Instruction
-from bridgecraft.config import SceneConfig, TaskConfig
-from bridgecraft.design import oracle
-from bridgecraft.env import BridgeEnv
-
-
-class Designer(Protocol):
-    """Closed-loop interface: `start` for a new case, then `act` until it returns None."""
-
-    name: str
-
-    def start(self, env: BridgeEnv) -> None: ...
-
-    def act(self, observation: np.ndarray) -> np.ndarray | None: ...
+__deprecated_for__ = "bridgecraft.designers"
+_MOVED = ("DESIGNERS", "Designer", "DesignOutcome", "OracleDesigner", "make_designer",
+          "run_design")
 
 
-class OracleDesigner:
-    """Replays the oracle's minimal design as environment actions."""
+def __getattr__(name: str):
+    if name not in _MOVED:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import bridgecraft.designers as new_home
 
-    name = "oracle"
-
-    def start(self, env: BridgeEnv) -> None:
-        plan = oracle.design(env.case.gap, env.case.center, env.scene, env.task)
-        self._actions = [env.encode(instruction) for instruction in plan]
-
-    def act(self, observation: np.ndarray) -> np.ndarray | None:
-        return self._actions.pop(0) if self._actions else None
-
-
-DESIGNERS = {"oracle": OracleDesigner}
-
-
-@dataclass
-class DesignOutcome:
-    width: float
-    center: float
-    designer: str
-    success: bool
-    blocks_used: int
-    flatness: float  # R_flat of the final state: d - total height variation, 0 if not built
-    roughness_m: float  # total height variation of the skyline over the gap
-    reward: float  # the episode's return
-    final_step_reward: float  # the last step's reward: what each further step would earn
-    instructions: list[Instruction]
-    settle_steps: int
-    frames: list[np.ndarray] = field(default_factory=list, repr=False)
-
-    def to_dict(self) -> dict:
-        return {
-            "width": self.width, "center": self.center, "designer": self.designer,
-            "success": self.success, "blocks_used": self.blocks_used,
-            "flatness": self.flatness, "roughness_m": self.roughness_m, "reward": self.reward,
-            "final_step_reward": self.final_step_reward, "steps": len(self.instructions),
-            "settle_steps": self.settle_steps,
-            "instructions": [i.to_dict() for i in self.instructions],
-        }
-
-
-def make_designer(name: str, **kwargs) -> Designer:
-    if name not in DESIGNERS:
-        raise ValueError(f"unknown designer {name!r}; valid: {', '.join(sorted(DESIGNERS))}")
-    return DESIGNERS[name](**kwargs)
-
-
-def run_design(width: float, designer: Designer, center: float = 0.0, seed: int = 0,
-               record: bool = False, scene: SceneConfig | None = None,
-               task: TaskConfig | None = None) -> DesignOutcome:
-    """One episode on a gap of `width` metres; `record` keeps a frame per instruction."""
-    env = BridgeEnv(scene, task, render_mode="rgb_array" if record else None)
-    try:
-        observation, _ = env.reset(seed=seed, options={"gap": width, "center": center})
-        designer.start(env)
-        frames = [env.render()] if record else []
-        instructions, total_reward, settle_steps = [], 0.0, 0
-        info = {"success": False, "blocks_used": 0,
-                "reward_terms": {"flatness": 0.0, "total": 0.0}}
-        for _ in range(env.task.horizon):
-            action = designer.act(observation)
-            if action is None:
-                break
-            observation, reward, terminated, truncated, info = env.step(action)
-            instructions.append(env.decode(action))
-            total_reward += reward
-            settle_steps += info["settle_steps"]
-            if record:
-                frames.append(env.render())
-            if terminated or truncated:
-                break
-        return DesignOutcome(
-            width=width, center=center, designer=designer.name,
-            success=bool(env.sim.is_success()), blocks_used=int(env.sim.active.sum()),
-            flatness=float(info["reward_terms"]["flatness"]), roughness_m=env.sim.roughness(),
-            reward=float(total_reward),
-            final_step_reward=float(info["reward_terms"]["total"]),
-            instructions=instructions, settle_steps=settle_steps,
-            frames=frames)
-    finally:
-        env.close()
+    warnings.warn(f"{__name__}.{name} is deprecated; import it from {__deprecated_for__}",
+                  DeprecationWarning, stacklevel=2)
+    return getattr(new_home, name)

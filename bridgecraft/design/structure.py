@@ -27,6 +27,7 @@ import numpy as np
 from bridgecraft.blueprint import Instruction, check_blocks
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.sim import BridgeSim
+from bridgecraft.sim.replay import prepared_sim, replay, replay_steps
 
 ANGLE_SNAP = 1.0  # degrees
 ORDER_TOLERANCE = 0.003  # m a block may settle by when placed onto those before it
@@ -46,9 +47,7 @@ def final_structure(instructions: list[Instruction], scene: SceneConfig, gap: fl
     step = (task if task is not None else TaskConfig()).angle_grid.step
     layer_height = scene.block_thickness / 2
     check_blocks(instructions, scene.num_blocks)
-    sim = BridgeSim(scene, gap=gap, center=center)
-    for instruction in instructions:
-        sim.place(instruction.block, instruction.y, instruction.z, instruction.angle)
+    sim = replay(instructions, scene, gap, center).sim
     poses = sim.block_poses()
     standing = []
     for block in np.flatnonzero(sim.active):
@@ -64,7 +63,7 @@ def final_structure(instructions: list[Instruction], scene: SceneConfig, gap: fl
         standing.append((layer, y, Instruction(int(block), y, z, angle)))
     standing.sort(key=lambda item: item[:2])
     return _buildable_order([instruction for _, _, instruction in standing],
-                            BridgeSim(scene, gap=gap, center=center))
+                            prepared_sim(scene, gap, center))
 
 
 def _buildable_order(layered: list[Instruction], sim: BridgeSim) -> list[Instruction]:
@@ -93,13 +92,13 @@ def first_unsupported_block(order: list[Instruction], scene: SceneConfig, gap: f
     """The first block of `order` that, put at its pose onto the blocks before it in the
     design simulator, does not stay there or moves them: where building in this order, one
     block at a time, needs a temporary support. None when every block stays."""
-    sim, placed = BridgeSim(scene, gap=gap, center=center), []
-    for instruction in order:
-        poses_before = sim.block_poses()
-        sim.place(instruction.block, instruction.y, instruction.z, instruction.angle)
+    sim = prepared_sim(scene, gap, center)
+    placed, poses_before = [], sim.block_poses()
+    for instruction, _ in zip(order, replay_steps(order, sim)):
         if not _stays(sim, instruction, placed, poses_before):
             return instruction.block
         placed.append(instruction)
+        poses_before = sim.block_poses()
     return None
 
 

@@ -28,7 +28,7 @@ from bridgecraft.design import min_blocks_or_none
 from bridgecraft.env.actions import ActionCodec
 from bridgecraft.env.observation import OBJECT_DIM, observe
 from bridgecraft.env.reward import reward_terms
-from bridgecraft.env.tasks import Case, sample_case
+from bridgecraft.env.tasks import Case, check_valley, sample_case
 from bridgecraft.sim import BridgeSim, check_center, check_gap
 
 
@@ -62,7 +62,8 @@ class BridgeEnv(gym.Env):
         self._hard_case_prob = check_probability(value)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Options: `gap` and `center` fix the case (otherwise sampled); `hard_case_prob`;
+        """Options: `gap` and `center` fix the case (otherwise sampled; the valley must lie on
+        the action grid's y range, `check_valley`); `hard_case_prob`;
         `blocks_available` fixes the block budget (otherwise drawn, see the module's doc)."""
         options = self._checked_options(options or {})  # a bad option changes nothing
         super().reset(seed=seed)
@@ -70,6 +71,8 @@ class BridgeEnv(gym.Env):
             self.hard_case_prob = options["hard_case_prob"]
         case = sample_case(self.np_random, self.scene, self.task, self.hard_case_prob)
         self.case = case = Case(options.get("gap", case.gap), options.get("center", case.center))
+        if len({"gap", "center"} & options.keys()) == 1:  # the other was drawn just now
+            check_valley(case.gap, case.center, self.task)
         # The simulator's seed draws per-block friction when SceneConfig.friction_noise > 0.
         self.sim.reset(case.gap, case.center, seed=int(self.np_random.integers(2**31)))
         self.step_count = 0
@@ -152,7 +155,10 @@ class BridgeEnv(gym.Env):
         unknown = sorted(set(options) - set(checks))
         if unknown:
             raise ValueError(f"unknown reset option(s) {unknown}; valid: {list(checks)}")
-        return {name: checks[name](value) for name, value in options.items()}
+        checked = {name: checks[name](value) for name, value in options.items()}
+        if "gap" in checked and "center" in checked:
+            check_valley(checked["gap"], checked["center"], self.task)
+        return checked
 
     def _check_budget(self, requested) -> int:
         is_integer = is_real(requested) and float(requested).is_integer()

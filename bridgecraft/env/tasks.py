@@ -9,6 +9,7 @@ import numpy as np
 from bridgecraft.config import SceneConfig, TaskConfig
 
 EVAL_EPISODES = 100  # the paper evaluates its policies on 100 hard cases
+GRID_TOLERANCE = 1e-9  # metres: a valley edge exactly on the grid's end is on the grid
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,21 @@ def sample_case(rng: np.random.Generator, scene: SceneConfig, task: TaskConfig,
     gap = rng.uniform(*gap_range(scene, task, hard))
     center = rng.uniform(-task.center_shift, task.center_shift)
     return Case(float(gap), float(center))
+
+
+def check_valley(gap: float, center: float, task: TaskConfig) -> None:
+    """Refuse a valley whose edges, center - gap / 2 and center + gap / 2, leave the action
+    grid's y range: no action could place a block over its far side, so no designer could
+    bridge it."""
+    low, high = task.y_grid.value(0), task.y_grid.value(task.y_grid.count - 1)
+    left, right = center - gap / 2, center + gap / 2
+    if left >= low - GRID_TOLERANCE and right <= high + GRID_TOLERANCE:
+        return
+    valid = (f"for this gap the center must be in [{low + gap / 2:.3f}, {high - gap / 2:.3f}] m"
+             if gap <= high - low else "no center fits a gap this wide")
+    raise ValueError(f"center {center} m with gap {gap} m puts the valley at y [{left:.3f}, "
+                     f"{right:.3f}] m, outside the action grid's y range [{low}, {high}] m; "
+                     f"{valid}")
 
 
 def case_set(count: int, seed: int, scene: SceneConfig, task: TaskConfig,

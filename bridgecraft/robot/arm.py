@@ -6,6 +6,7 @@ physics; nothing is teleported. Frames for a video are captured as it goes.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import mujoco
@@ -14,7 +15,13 @@ import numpy as np
 from bridgecraft.config import SceneConfig
 from bridgecraft.robot.ik import ArmIK, grasp_frame
 from bridgecraft.robot.planner import CollisionChecker, HeldBlock, plan, time_parametrise
-from bridgecraft.robot.scene import FINGER_CLOSED, FINGER_OPEN, build_robot_scene, visible_options
+from bridgecraft.robot.scene import (
+    FINGER_CLOSED,
+    FINGER_OPEN,
+    ROBOT_GEOM_GROUP,
+    build_robot_scene,
+    visible_options,
+)
 
 HOME_GRASP_POSITION = np.array([0.55, 0.0, 0.45])  # out of the perception camera's way
 LINE_STEP = 0.005  # m between IK waypoints of a straight-line move
@@ -28,6 +35,7 @@ TOP_DOWN = np.array([0.0, 0.0, -1.0])
 ESCAPE_RISE, ESCAPE_STEPS = 0.05, 4  # m per step up, out of a near-contact start
 OFFSET_CORRECTIONS, OFFSET_TOLERANCE, OFFSET_MOVE_SECONDS = 3, 0.0005, 0.2
 OFFSET_ANGLE_TOLERANCE = np.radians(0.2)
+BOX_CORNERS = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))  # of a unit box
 
 
 def grasp_rotation(approach: np.ndarray, closing: np.ndarray) -> np.ndarray:
@@ -136,7 +144,71 @@ class Arm:
         mujoco.mj_kinematics(self.model, self.data)
         return grasp_frame(self.model, self.data, self.ids)
 
+    def fingers_reach_below_grasp(self) -> float:
+        """How far below the grasp point the fingers reach as they are now, the hand
+        pointing down as at home (their geoms' bounding boxes, from the arm's own model;
+        the same at any turn of the hand about the vertical)."""
+        model, data = self.model, self.data
+        mujoco.mj_kinematics(model, data)
+        position, _ = self.grasp_pose()
+        lowest = position[2]
+        for geom in self.ids.finger_geoms:
+            center, half = model.geom_aabb[geom, :3], model.geom_aabb[geom, 3:]
+            frame = data.geom_xmat[geom].reshape(3, 3)
+            corners = data.geom_xpos[geom] + (center + BOX_CORNERS * half) @ frame.T
+            lowest = min(lowest, float(corners[:, 2].min()))
+        return position[2] - lowest
+
+    def distances_to_arm(self, origins: list[np.ndarray], direction: np.ndarray) -> list[float]:
+        """Distance from each of `origins` along `direction` to the arm's own geoms, as it
+        is now, for the rays that hit it (rays see the robot's geom group only)."""
+        mujoco.mj_kinematics(self.model, self.data)
+        groups = np.zeros(mujoco.mjNGROUP, dtype=np.uint8)
+        groups[ROBOT_GEOM_GROUP] = 1
+        distances = []
+        for origin in origins:
+            geom = np.array([-1], dtype=np.int32)
+            distance = mujoco.mj_ray(self.model, self.data, origin, direction, groups, 1, -1,
+                                     geom)
+            if distance >= 0:
+                distances.append(distance)
+        return distances
+
+    def block_centres(self) -> np.ndarray:
+        """Centres of all the physical blocks, in their index order."""
+        return self.data.xpos[self.ids.block_bodies]
+
+    def block_pose(self, block: int) -> tuple[np.ndarray, np.ndarray]:
+        """(centre, rotation) of physical block `block` as the physics has it now."""
+        body = self.ids.block_bodies[block]
+        return self.data.xpos[body], self.data.xmat[body].reshape(3, 3)
+
+    def obstacles_besides(self, block: int) -> list[int]:
+        """The geoms of the cliffs and of every block but `block`."""
+        return [*self.ids.cliff_geoms, *np.delete(self.ids.block_geoms, block).tolist()]
+
+    # ------------------------------------------------------------------ holding
+    @property
+    def held_block(self) -> int | None:
+        """The physical block the fingers hold, None if none."""
+        return None if self.held is None else self.held.block
+
+    def hold(self, block: int, offset_position: np.ndarray, offset_rotation: np.ndarray) -> None:
+        """Record that the closed fingers hold `block` at this place in the grasp frame: moves
+        carry it, and the collision checker treats it as part of the arm."""
+        self.held = HeldBlock(block, offset_position, offset_rotation)
+
+    def let_go(self) -> None:
+        """Open the fingers and forget the held block."""
+        self.grip(False)
+        self.held = None
+
     # ------------------------------------------------------------------ moves
+    def go_home(self, tolerance: float) -> None:
+        """Move home unless every joint is already within `tolerance` (rad) of it."""
+        if np.abs(self.q - self.home).max() > tolerance:
+            self.move_to(self.home)
+
     def solve(self, position: np.ndarray, rotation: np.ndarray,
               seed: np.ndarray | None = None, check_collisions: bool = True) -> np.ndarray:
         """An IK solution (collision-free unless told otherwise), or MotionError."""

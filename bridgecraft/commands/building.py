@@ -1,0 +1,85 @@
+"""`bridgecraft build`: a design (chosen for the arm, or a blueprint file) built by the
+simulated arm."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from bridgecraft.blueprint import Instruction, load_blueprint
+from bridgecraft.commands.designing import policy_checkpoint
+from bridgecraft.commands.files import check_picture_paths, save_build_pictures
+from bridgecraft.config import SceneConfig, TaskConfig
+from bridgecraft.design.margins import buildable_structure
+from bridgecraft.designers import ChosenDesign, choose_design, make_designer
+from bridgecraft.designers import choice as design_choice
+from bridgecraft.env.tasks import check_valley
+
+if TYPE_CHECKING:  # the report imports the arm (MuJoCo scene, IK): only where a build runs
+    from bridgecraft.robot.report import BuildReport
+
+
+@dataclass
+class BuildResult:
+    width: float
+    choice: ChosenDesign | None  # None: the blueprint came from a file
+    instructions: list[Instruction]  # the blueprint
+    structure: list[Instruction]  # what the arm built of it
+    report: BuildReport
+
+    @property
+    def success(self) -> bool:
+        return self.report.success
+
+    def to_dict(self) -> dict:
+        designed = None if self.choice is None else self.choice.outcome
+        return {"width": self.width,
+                "designer": None if designed is None else designed.designer,
+                "design_success": None if designed is None else designed.success,
+                "choice": None if self.choice is None else self.choice.to_dict(),
+                "blueprint_instructions": len(self.instructions),
+                "structure": [i.to_dict() for i in self.structure],
+                **self.report.to_dict()}
+
+
+def choose_for_arm(width: float, center: float, designer: str, checkpoint: Path | None = None,
+                   as_designed: bool = False, seed: int = 0) -> ChosenDesign:
+    """The design the arm builds: the policy's own unless it does not tolerate the arm's
+    placement errors (bridgecraft/designers/choice.py); other designers' as designed."""
+    if designer != "policy":
+        return choose_design(width, center, make_designer(designer), samples=0, seed=seed)
+    # Looked up at call time, so that a test can stand in for the choice.
+    return design_choice.choose_policy_design(width, center, policy_checkpoint(checkpoint),
+                                              as_designed, seed)
+
+
+def build(width: float, center: float = 0.0, designer: str = "policy",
+          checkpoint: Path | None = None, blueprint: Path | None = None,
+          as_designed: bool = False, seed: int = 0, image: Path | None = None,
+          video: Path | None = None) -> BuildResult:
+    """The arm builds the blueprint file, or else the design chosen for it; the pictures are
+    written where asked (paths and flags checked first, so that bad input writes nothing)."""
+    from bridgecraft.robot.build import Builder
+
+    check_picture_paths(image, video)
+    if as_designed and (blueprint is not None or designer != "policy"):
+        given = "--blueprint" if blueprint is not None else f"--designer {designer}"
+        raise ValueError(f"--as-designed applies to --designer policy only, got {given}")
+    # A valley that no designer could bridge is refused for a file's blueprint too: one rule
+    # for --center and --width throughout.
+    check_valley(width, center, TaskConfig())
+    scene = SceneConfig()
+    choice = None
+    if blueprint is not None:
+        instructions = load_blueprint(blueprint)
+        # The arm builds what the blueprint leaves standing (a policy's moves and removals of
+        # blocks already placed are design steps, not construction steps).
+        structure = buildable_structure(instructions, scene, width, center)
+    else:
+        choice = choose_for_arm(width, center, designer, checkpoint, as_designed, seed)
+        instructions, structure = choice.outcome.instructions, choice.structure
+    builder = Builder(scene, width, center, seed=seed, record=bool(image or video))
+    report = builder.build(structure)
+    save_build_pictures(report, image, video)
+    return BuildResult(width, choice, instructions, structure, report)

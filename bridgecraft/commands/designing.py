@@ -1,0 +1,46 @@
+"""`bridgecraft design`: one designer, chosen by name, on one gap."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from bridgecraft.commands.files import check_picture_paths, save_design_pictures
+from bridgecraft.designers import Designer, DesignOutcome, make_designer, run_design
+
+
+def policy_checkpoint(checkpoint: Path | None) -> Path:
+    """`checkpoint`, or the shipped model without one; ValueError where the file is missing."""
+    if checkpoint is None:
+        from bridgecraft.designers import policy
+
+        try:
+            checkpoint = policy.shipped_model_path()
+        except FileNotFoundError as error:
+            raise ValueError(str(error)) from None
+        if not checkpoint.is_file():
+            raise ValueError(f"the shipped model {checkpoint} is missing; pass --checkpoint "
+                             f"PATH or --designer oracle")
+    if not checkpoint.is_file():
+        raise ValueError(f"--checkpoint {checkpoint} does not exist")
+    return checkpoint
+
+
+def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool = False,
+                   seed: int = 0) -> Designer:
+    """The designer `--designer name` means; only the policy takes the other arguments."""
+    if name != "policy":
+        return make_designer(name)
+    return make_designer("policy", checkpoint=policy_checkpoint(checkpoint),
+                         stochastic=stochastic, seed=seed)
+
+
+def design(width: float, designer: str = "policy", checkpoint: Path | None = None,
+           stochastic: bool = False, center: float = 0.0, seed: int = 0,
+           image: Path | None = None, video: Path | None = None) -> DesignOutcome:
+    """A design episode of `designer` on a gap of `width` at `center`, with its pictures
+    written where asked (checked first, so that bad input writes nothing)."""
+    check_picture_paths(image, video)
+    outcome = run_design(width, named_designer(designer, checkpoint, stochastic, seed),
+                         center=center, seed=seed, record=bool(image or video))
+    save_design_pictures(outcome, image, video)
+    return outcome

@@ -1,0 +1,98 @@
+"""`bridgecraft train | evaluate | ablation | plot`: training runs and their figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from bridgecraft.agents.train_config import TrainConfig
+from bridgecraft.commands.designing import policy_checkpoint
+from bridgecraft.env.tasks import EVAL_EPISODES
+
+
+def train_config(base: dict | None = None, config_file: Path | None = None,
+                 flags: dict | None = None, sets: dict | None = None) -> TrainConfig:
+    """Defaults (or `base`), then `config_file`, then the flags that are not None, then the
+    --set values."""
+    values = dict(base or {})
+    if config_file:
+        # Only the fields the file names: over a branch's base, the rest stay the source's.
+        loaded = TrainConfig.load(config_file).to_dict()  # a clear error if it is bad
+        named = json.loads(config_file.read_text())
+        values.update({name: loaded[name] for name in named} if base else loaded)
+    values.update({k: v for k, v in (flags or {}).items() if v is not None})
+    values.update(sets or {})
+    config = TrainConfig.from_dict(values)
+    # 0 is meaningful (ParallelEnvs steps every environment in this process); refuse the
+    # rest here, before the run directory is written.
+    if config.workers is not None and not 0 <= config.workers <= config.num_envs:
+        raise ValueError(f"--workers must be in [0, {config.num_envs}] (0: in this process; "
+                         f"at most --num-envs), got {config.workers}")
+    return config
+
+
+def train(out: Path, config: TrainConfig | None, resume: bool = False,
+          branch_from: Path | None = None, max_iterations: int | None = None,
+          progress: bool = True) -> dict:
+    """Train into the run directory `out` (`config` None: resume its saved configuration)."""
+    from bridgecraft.agents.train import train as run_training
+
+    if max_iterations is not None and max_iterations < 1:
+        raise ValueError(f"--max-iterations must be >= 1, got {max_iterations}")
+    return run_training(config, out, resume=resume, progress=progress,
+                        max_iterations=max_iterations, branch_from=branch_from)
+
+
+def branch_base(snapshot: Path) -> dict:
+    """The training configuration of the run that saved `snapshot`."""
+    from bridgecraft.agents.checkpoint import load
+
+    return load(snapshot)["train_config"]
+
+
+def evaluate(checkpoint: Path | None = None, cases: str = "hard", episodes: int = EVAL_EPISODES,
+             seed: int = 0, stochastic: bool = False, oracle_budget: bool = False) -> dict:
+    """The policy of `checkpoint` (default: the shipped model, the designer `bridgecraft
+    design` uses) on fixed cases."""
+    from bridgecraft.agents.checkpoint import load_policy_and_tasks
+    from bridgecraft.agents.evaluate import evaluate as evaluate_policy
+
+    if episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {episodes}")
+    checkpoint = policy_checkpoint(checkpoint)
+    policy, scene, task = load_policy_and_tasks(checkpoint)
+    figures = evaluate_policy(policy, scene, task, cases=cases, episodes=episodes, seed=seed,
+                              deterministic=not stochastic, oracle_budget=oracle_budget)
+    return {**figures, "checkpoint": str(checkpoint)}
+
+
+def ablation(out: Path, total_steps: int, seeds: list[int], variants: list[str] | None = None,
+             sets: dict | None = None, episodes: int = EVAL_EPISODES, report_only: bool = False,
+             progress: bool = True) -> dict:
+    """Train the Table I variants over `seeds` (unless `report_only`) and write the table;
+    returns it."""
+    from bridgecraft.agents.ablation import VARIANTS, run_ablation, write_report
+
+    variants = variants if variants is not None else list(VARIANTS)
+    if episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {episodes}")
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"--seeds must be distinct, got {seeds}")
+    base = TrainConfig.from_dict({**(sets or {}), "total_steps": total_steps})
+    if not report_only:
+        run_ablation(base, out, variants, seeds, progress=progress)
+    elif not out.is_dir():
+        raise ValueError(f"--report-only: {out} is not a directory of runs")
+    return write_report(out, variants, seeds, episodes=episodes)
+
+
+def plot(runs: list[Path], out: Path) -> Path:
+    """Learning curves of the run directories `runs`, as the PNG `out`."""
+    from bridgecraft.agents.plot import plot_runs
+    from bridgecraft.sim.render import check_output_path
+
+    check_output_path(out, (".png",))
+    try:
+        return plot_runs(runs, out)
+    except (OSError, KeyError) as error:  # a run directory without its files
+        raise ValueError(str(error)) from None

@@ -1,0 +1,1 @@
+"""The shipped models: package data of bridgecraft.models (see bridgecraft/shipped.py)."""

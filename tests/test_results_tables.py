@@ -1,0 +1,33 @@
+"""The results tables in README.md and docs/ are those scripts/results_tables.py generates
+from the committed JSON."""
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = ROOT / "scripts" / "results_tables.py"
+
+
+def load_script():
+    spec = importlib.util.spec_from_file_location("results_tables", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_pages_are_up_to_date():
+    result = subprocess.run([sys.executable, str(SCRIPT), "--check"], cwd=ROOT,
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_rendering_is_idempotent_and_check_sees_a_stale_table():
+    module = load_script()
+    cache: dict[str, str] = {}
+    page = (ROOT / "docs" / "results" / "table1.md").read_text()
+    once = module.render(page, cache)
+    assert module.render(once, cache) == once
+    stale = once.replace("0.873 ± 0.058", "0.999 ± 0.000")
+    assert stale != once and module.render(stale, cache) == once
