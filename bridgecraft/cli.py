@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from bridgecraft.config import SceneConfig
-from bridgecraft.env.tasks import EVAL_EPISODES
+from bridgecraft.env.tasks import EVAL_EPISODES, SEED_BITS, SPLITS
 
 EXIT_BAD_INPUT = 2
 SHIPPED = "the shipped model, models/ppg_shared.pt"
@@ -41,6 +41,18 @@ def _width(text: str) -> float:
     return value
 
 
+def _candidates(text: str) -> int:
+    from bridgecraft.designers.search import MAX_CANDIDATES
+
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if not 0 <= value <= MAX_CANDIDATES:
+        raise argparse.ArgumentTypeError(f"must be in [0, {MAX_CANDIDATES}], got {value}")
+    return value
+
+
 def _add_gap(command: argparse.ArgumentParser) -> None:
     command.add_argument("--width", type=_width, required=True,
                          help="gap between the cliffs in metres")
@@ -63,6 +75,10 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--stochastic", action="store_true", help="sample the policy")
     design.add_argument("--seed", type=int, default=0,
                         help="seed of the episode and of the policy's samples (default 0)")
+    design.add_argument("--search", type=_candidates, default=0, metavar="K",
+                        help="the best of K designs of the policy (its deterministic one and "
+                             "K - 1 samples), judged in the design simulator (default 0: the "
+                             "deterministic design alone)")
     design.add_argument("--image", type=Path, help="PNG of the final scene")
     design.add_argument("--video", type=Path, help="GIF or MP4, one frame per instruction")
     design.add_argument("--json", action="store_true", help="print one JSON object")
@@ -120,8 +136,17 @@ def build_parser() -> argparse.ArgumentParser:
                                "hard)")
     evaluate.add_argument("--episodes", type=int, default=EVAL_EPISODES,
                           help=f"cases evaluated (default {EVAL_EPISODES})")
+    evaluate.add_argument("--split", choices=SPLITS, default="test",
+                          help="test: the cases of every documented figure; val: cases drawn "
+                               "apart from them, for every choice made while developing "
+                               "(default test)")
     evaluate.add_argument("--seed", type=int, default=0,
-                          help="seed of the case set (default 0)")
+                          help=f"which case set of the split, in [0, 2**{SEED_BITS}) (default "
+                               "0; test seed 0: the documented figures). The cases are drawn "
+                               f"by numpy's generator seeded with seed + stream * 2**{SEED_BITS} "
+                               "(stream: test 0, val 1): test seed K draws what seed K drew "
+                               "before splits existed, and no (split, seed) pair draws "
+                               "another's cases")
     evaluate.add_argument("--stochastic", action="store_true",
                           help="sample the policy instead of taking its likeliest actions")
     evaluate.add_argument("--oracle-budget", action="store_true",
@@ -169,7 +194,8 @@ def _design(args) -> int:
     from bridgecraft.commands.designing import design
 
     outcome = design(args.width, args.designer, args.checkpoint, args.stochastic,
-                     center=args.center, seed=args.seed, image=args.image, video=args.video)
+                     center=args.center, seed=args.seed, image=args.image, video=args.video,
+                     search=args.search)
     print(json.dumps(outcome.to_dict()) if args.json else _summary_line(outcome))
     return 0
 
@@ -247,7 +273,7 @@ def _evaluate(args) -> int:
 
     figures = evaluate(args.checkpoint, cases=args.cases, episodes=args.episodes,
                        seed=args.seed, stochastic=args.stochastic,
-                       oracle_budget=args.oracle_budget)
+                       oracle_budget=args.oracle_budget, split=args.split)
     _print_figures(figures, args.json)
     return 0
 

@@ -7,6 +7,7 @@ in the public API and radians inside the simulator.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Literal
 
@@ -162,11 +163,14 @@ class ActionGrid:
         return index
 
 
-# The TaskConfig fields that shape training but not the paper's MDP: the reward's weights and
-# the block budget. A training run branched from another's snapshot may change them (the
-# restored episodes do not depend on them), and every evaluation resets them (`paper_mdp`).
-REWARD_FIELDS = ("c_cons", "c_succ", "c_flat", "c_mat", "flat_tolerance")
-TRAINING_ONLY_FIELDS = (*REWARD_FIELDS, "block_budget_prob")
+# The TaskConfig fields that shape training but not the paper's MDP: the reward's weights
+# (with our training-only terms), the block budget and the placement noise. A training run
+# branched from another's snapshot may change them (the restored episodes do not depend on
+# them), and every evaluation resets them (`paper_mdp`).
+REWARD_FIELDS = ("c_cons", "c_succ", "c_flat", "c_mat", "flat_tolerance",
+                 "c_level", "level_tolerance", "c_flat_shaped", "flat_shaped_scale")
+PLACEMENT_NOISE_FIELDS = ("placement_noise_m", "placement_noise_deg")
+TRAINING_ONLY_FIELDS = (*REWARD_FIELDS, "block_budget_prob", *PLACEMENT_NOISE_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -195,6 +199,24 @@ class TaskConfig:
     c_mat: float = 0.1
     flat_tolerance: float = 0.1  # d: tolerated total height variation of the deck (metres)
 
+    # Training-only reward terms of ours (weight 0: the paper's reward), docs/TRAINING.md.
+    # R_level: the share of rays that hit a block within level_tolerance of the flat deck's
+    # height (cliff top + one thickness). R_cons also counts a ramp above deck height; this
+    # rewards the flat deck alone, ray by ray, and before the bridge succeeds.
+    c_level: float = 0.0
+    level_tolerance: float = 0.01  # metres
+    # R_flat_shaped = R_succ * exp(-sum |dh| / flat_shaped_scale): R_flat is 0 beyond d, so a
+    # ramp learns nothing from it; this one still pays for every centimetre of flatness.
+    c_flat_shaped: float = 0.0
+    flat_shaped_scale: float = 0.1  # metres of total height variation per factor e
+
+    # Domain randomisation of the teleport (ours, training only): each placement's target is
+    # offset by Gaussian noise of these standard deviations, in y and z and in the angle, so
+    # that designs which stand only when blocks land to the millimetre stop paying. The arm
+    # misses by 2-5 mm typically, 4-9 mm at worst.
+    placement_noise_m: float = 0.0
+    placement_noise_deg: float = 0.0
+
     # A training curriculum of ours, not the paper's (0: its MDP): with this probability an
     # episode offers only as many blocks as the oracle's design for its gap needs; the others
     # stay in staging, marked unavailable in the observation. It makes designs that need
@@ -222,6 +244,26 @@ class TaskConfig:
             raise ValueError(f"TaskConfig.horizon must be >= 1, got {self.horizon}")
         if self.center_shift < 0:
             raise ValueError(f"TaskConfig.center_shift must be >= 0, got {self.center_shift}")
+        for name, low, high, low_open in _TRAINING_SIGNAL_RANGES:
+            value = getattr(self, name)
+            if not (is_real(value) and math.isfinite(value)
+                    and (value > low if low_open else value >= low) and value <= high):
+                valid = (f">= {low}" if high == math.inf
+                         else f"in {'(' if low_open else '['}{low}, {high}]")
+                raise ValueError(f"TaskConfig.{name} must be a finite number {valid}, "
+                                 f"got {value!r}")
+
+
+# Valid ranges of the training-only signals: (field, low, high, low excluded). The noise
+# stops at one block thickness and one angle bin: beyond, a placement error is another task.
+_TRAINING_SIGNAL_RANGES = (
+    ("c_level", 0.0, math.inf, False),
+    ("level_tolerance", 0.0, 0.1, True),
+    ("c_flat_shaped", 0.0, math.inf, False),
+    ("flat_shaped_scale", 0.0, 1.0, True),
+    ("placement_noise_m", 0.0, 0.05, False),
+    ("placement_noise_deg", 0.0, 15.0, False),
+)
 
 
 def is_real(value) -> bool:

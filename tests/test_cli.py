@@ -222,3 +222,21 @@ def test_bench_env_smoke():
     for key in ("oracle_env_steps_per_s", "random_env_steps_per_s", "raw_physics_steps_per_s",
                 "oracle_mean_settle_steps", "random_mean_settle_steps"):
         assert figures[key] > 0
+
+
+def test_design_search_plays_the_best_of_the_policys_designs(capsys):
+    assert main(["design", "--width", "0.22", "--search", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["designer"] == "search" and out["success"]
+    assert len(out["instructions"]) == TaskConfig().horizon
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--search", "2", "--designer", "oracle"], "--search applies to the deterministic policy"),
+    (["--search", "2", "--stochastic"], "--search applies to the deterministic policy"),
+    (["--search", "65"], "must be in [0, 64], got 65"),
+])
+def test_bad_search_is_one_line(args, message, capsys):
+    assert main(["design", "--width", "0.22", *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1

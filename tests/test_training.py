@@ -24,8 +24,9 @@ TINY = dict(num_envs=4, n_steps=8, n_minibatches=2, n_epochs=1, ppg_aux_epochs=1
             checkpoint_every=1, workers=0, total_steps=10**9, eval_every=2, eval_episodes=2)
 TIMING = ("wall_clock_s", "collect_env_steps_per_s", "update_samples_per_s",
           "train_env_steps_per_s", "eval_s")
-EVALUATION = ("eval_hard_success", "eval_mean_return", "eval_mean_blocks_used",
-              "eval_minimal_material_rate", "eval_flat_deck_rate", "eval_s")
+EVALUATION = ("eval_split", "eval_hard_success", "eval_mean_return", "eval_mean_blocks_used",
+              "eval_minimal_material_rate", "eval_flat_deck_rate", "eval_flat_success_rate",
+              "eval_s")
 
 
 class ConstantValuePolicy:

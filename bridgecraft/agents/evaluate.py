@@ -7,10 +7,13 @@ minimum for that gap, the share built with at most that many (the oracle's desig
 always the minimum: the policy builds some with fewer), how many blocks were used for each
 bridge size, the flatness term R_flat, the deck's total height variation in metres and the
 share of decks flat within the paper's tolerance d (whatever reward the policy was trained
-with); and the two emergent behaviours the paper shows, as rates per episode:
+with); over all cases, the share solved with a deck flat within d, and within 1 cm, also by
+bridge size; and the two emergent behaviours the paper shows, as rates per episode:
 *corrections* (a block already standing in the valley is placed again somewhere else in the
 valley) and *removals* (a block in the valley is sent back to staging by a reset action).
 A diagnostic option offers each case only the oracle's number of blocks.
+Cases come from the `test` split (the documented figures) or the `val` split (for choices
+made while developing); `bridgecraft.env.tasks.SPLIT_STREAMS` defines both.
 """
 
 from __future__ import annotations
@@ -22,7 +25,11 @@ from bridgecraft.agents.policy import BlueprintPolicy
 from bridgecraft.config import SceneConfig, TaskConfig, paper_mdp
 from bridgecraft.design import min_blocks_or_none
 from bridgecraft.env import BridgeEnv, case_set
-from bridgecraft.env.tasks import EVAL_EPISODES, Case
+from bridgecraft.env.tasks import EVAL_EPISODES, Case, check_split
+
+# A deck this flat reads as level by eye; the paper's d = 0.1 m of total variation over the
+# gap allows a visible ramp (a solved ramp of 0.2 m is not flat, one of 0.09 m is).
+FLAT_DECK_1CM_M = 0.01
 
 
 def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
@@ -64,14 +71,35 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
     return records
 
 
-def success_by_min_blocks(records: list[dict]) -> dict[str, dict]:
-    """{minimum blocks (or "none" where the oracle has no design): episodes, success rate}."""
-    groups: dict[str, list[bool]] = {}
+def _by_min_blocks(records: list[dict]) -> dict[str, list[dict]]:
+    """The records grouped by the oracle's minimum ("none" where it has no design, last)."""
+    groups: dict[str, list[dict]] = {}
     for record in sorted(records, key=lambda r: (r["min_blocks"] is None, r["min_blocks"] or 0)):
         key = "none" if record["min_blocks"] is None else str(record["min_blocks"])
-        groups.setdefault(key, []).append(bool(record["success"]))
-    return {key: {"episodes": len(values), "success_rate": float(np.mean(values))}
-            for key, values in groups.items()}
+        groups.setdefault(key, []).append(record)
+    return groups
+
+
+def success_by_min_blocks(records: list[dict]) -> dict[str, dict]:
+    """{minimum blocks (or "none" where the oracle has no design): episodes, success rate}."""
+    return {key: {"episodes": len(group),
+                  "success_rate": float(np.mean([bool(r["success"]) for r in group]))}
+            for key, group in _by_min_blocks(records).items()}
+
+
+def flat_success_rate(records: list[dict], tolerance: float) -> float:
+    """The share of all the episodes (solved or not) that end with a standing bridge whose
+    deck's total height variation is under `tolerance` metres."""
+    return float(np.mean([bool(r["success"]) and r["roughness_m"] < tolerance
+                          for r in records]))
+
+
+def flat_success_by_min_blocks(records: list[dict], tolerance: float) -> dict[str, dict]:
+    """{minimum blocks (or "none"): episodes, flat_success_rate, flat_success_rate_1cm}."""
+    return {key: {"episodes": len(group),
+                  "flat_success_rate": flat_success_rate(group, tolerance),
+                  "flat_success_rate_1cm": flat_success_rate(group, FLAT_DECK_1CM_M)}
+            for key, group in _by_min_blocks(records).items()}
 
 
 def blocks_used_by_min_blocks(records: list[dict]) -> dict[str, dict[str, int]]:
@@ -100,6 +128,9 @@ def summarise(records: list[dict]) -> dict:
         "mean_roughness_m": float(np.mean([r["roughness_m"] for r in solved])) if solved else None,
         "flat_deck_rate": (float(np.mean([r["roughness_m"] < paper_tolerance for r in solved]))
                            if solved else None),
+        "flat_success_rate": flat_success_rate(records, paper_tolerance),
+        "flat_success_rate_1cm": flat_success_rate(records, FLAT_DECK_1CM_M),
+        "flat_success_by_min_blocks": flat_success_by_min_blocks(records, paper_tolerance),
         "mean_return": float(np.mean([r["return"] for r in records])),
         "correction_rate": float(np.mean([r["corrections"] > 0 for r in records])),
         "removal_rate": float(np.mean([r["removals"] > 0 for r in records])),
@@ -108,13 +139,16 @@ def summarise(records: list[dict]) -> dict:
 
 def evaluate(policy: BlueprintPolicy, scene: SceneConfig | None = None,
              task: TaskConfig | None = None, cases: str = "hard",
-             episodes: int = EVAL_EPISODES,
-             seed: int = 0, deterministic: bool = True, oracle_budget: bool = False) -> dict:
-    """The policy in the paper's MDP, whatever it trained on; `oracle_budget` (a diagnostic,
-    not the paper's test) offers each case only the oracle's number of blocks."""
+             episodes: int = EVAL_EPISODES, seed: int = 0, deterministic: bool = True,
+             oracle_budget: bool = False, split: str = "test") -> dict:
+    """The policy in the paper's MDP, whatever it trained on, on the case set `seed` of
+    `split` (test, seed 0: the documented figures); `oracle_budget` (a diagnostic, not the
+    paper's test) offers each case only the oracle's number of blocks. The episodes' env
+    and torch seeds are `seed` (+ the case's index) in either split: the cases differ."""
+    check_split(split)
     scene = scene if scene is not None else SceneConfig()
     task = paper_mdp(task if task is not None else TaskConfig())
-    chosen = case_set(episodes, seed, scene, task, cases)
+    chosen = case_set(episodes, seed, scene, task, cases, split)
     records = run_episodes(policy, chosen, scene, task, deterministic, seed, oracle_budget)
-    return {"cases": cases, "seed": seed, "deterministic": deterministic,
+    return {"cases": cases, "split": split, "seed": seed, "deterministic": deterministic,
             "oracle_budget": oracle_budget, **summarise(records)}

@@ -10,7 +10,9 @@ started with `branch_from=` one of them takes its whole state and its progress r
 there, and goes on with its own configuration (which keeps `BRANCH_FIXED`): a run that
 differs from another only after some iteration need not repeat the iterations before.
 Every `eval_every` iterations the policy is also evaluated deterministically on the fixed
-hard cases (`eval_*` columns); that touches no training state, so it changes nothing else.
+hard cases of the `eval_split` split (`eval_*` columns; val for new runs, so that the test
+cases stay out of every choice made from the curves); that touches no training state, so
+it changes nothing else.
 """
 
 from __future__ import annotations
@@ -53,7 +55,8 @@ def make_curriculum(config: TrainConfig) -> AdaptiveCurriculum:
 
 
 EPISODE_KEYS = ("success", "return", "length", "blocks_used", "final_construction",
-                "final_success", "final_flatness", "final_material")
+                "final_success", "final_flatness", "final_material", "final_level",
+                "final_flatness_shaped")
 
 
 def _episode_stats(episodes: list[dict]) -> dict:
@@ -122,7 +125,7 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
         if not (run_dir / CHECKPOINT).is_file():
             raise ValueError(f"--resume: no {CHECKPOINT} in {run_dir}")
         saved = ckpt.load(run_dir / CHECKPOINT)
-        config = TrainConfig.from_dict(saved["train_config"])
+        config = TrainConfig.from_saved(saved["train_config"])
     else:
         if (run_dir / CHECKPOINT).exists():
             raise ValueError(f"{run_dir} already holds a run; pass --resume to continue it or "
@@ -243,24 +246,27 @@ def _run_of(snapshot: Path) -> Path:
 
 def _branch_source(config: TrainConfig, snapshot: Path) -> dict:
     saved = ckpt.load(snapshot)
-    config.check_branch_of(TrainConfig.from_dict(saved["train_config"]))
+    config.check_branch_of(TrainConfig.from_saved(saved["train_config"]))
     return saved
 
 
 def _evaluate_hard(policy: BlueprintPolicy, config: TrainConfig, threads: int) -> dict:
     """Deterministic success and return (under the paper's reward, whatever the run's) on the
-    fixed hard cases, in their own environments and under a forked torch RNG: the training
-    run goes on exactly as without it."""
+    fixed hard cases of `config.eval_split`, in their own environments and under a forked
+    torch RNG: the training run goes on exactly as without it. The row names its split, so
+    a log that changed split (a branch) says where."""
     start = time.perf_counter()
     with torch.random.fork_rng():
         torch.set_num_threads(threads)
         figures = evaluate(policy, config.scene_config(), config.task_config(), cases="hard",
-                           episodes=config.eval_episodes)
-    return {"eval_hard_success": figures["success_rate"],
+                           episodes=config.eval_episodes, split=config.eval_split)
+    return {"eval_split": figures["split"],
+            "eval_hard_success": figures["success_rate"],
             "eval_mean_return": figures["mean_return"],
             "eval_mean_blocks_used": figures["mean_blocks_used"],
             "eval_minimal_material_rate": figures["minimal_material_rate"],
             "eval_flat_deck_rate": figures["flat_deck_rate"],
+            "eval_flat_success_rate": figures["flat_success_rate"],
             "eval_s": round(time.perf_counter() - start, 2)}
 
 

@@ -13,7 +13,7 @@ from typing import Literal
 
 from bridgecraft.agents.curriculum import CurriculumConfig
 from bridgecraft.config import TRAINING_ONLY_FIELDS, SceneConfig, TaskConfig, override
-from bridgecraft.env.tasks import EVAL_EPISODES
+from bridgecraft.env.tasks import EVAL_EPISODES, check_split
 
 # What a branched run may not change (`TrainConfig.check_branch_of`): the networks, the
 # algorithm's state and the environments' are restored as they were.
@@ -21,6 +21,9 @@ from bridgecraft.env.tasks import EVAL_EPISODES
 # reward's weights and the block budget (TRAINING_ONLY_FIELDS) may change.
 BRANCH_FIXED = ("algo", "arch", "autoregressive", "feature_dim", "n_attention", "num_envs",
                 "n_steps", "length_scale", "lr", "adam_eps", "seed", "scene", "task")
+# Fields added after runs were saved, with the value that reproduces those runs: a saved
+# configuration without one (`TrainConfig.from_saved`) resumes as it ran.
+SAVED_BEFORE = {"eval_split": "test"}  # runs before the val split evaluated on the test cases
 
 
 @dataclass(frozen=True)
@@ -65,10 +68,13 @@ class TrainConfig:
     # Every `snapshot_every` iterations the checkpoint is also kept as
     # snapshots/checkpoint_NNNN.pt, to branch a run from (`train(branch_from=...)`); 0: never.
     snapshot_every: int = 25
-    # Deterministic evaluation on the fixed hard cases of `bridgecraft evaluate` (seed 0)
-    # every `eval_every` iterations and at the end, for the learning curves; 0: never.
+    # Deterministic evaluation on the fixed hard cases of `bridgecraft evaluate --split
+    # eval_split` (seed 0) every `eval_every` iterations and at the end, for the learning
+    # curves and every choice made from them; 0: never. Val, so that the test cases stay
+    # unseen by those choices.
     eval_every: int = 5
     eval_episodes: int = EVAL_EPISODES
+    eval_split: str = "val"
     scene: dict = field(default_factory=dict)  # SceneConfig overrides
     task: dict = field(default_factory=dict)  # TaskConfig overrides
 
@@ -88,6 +94,7 @@ class TrainConfig:
         if self.eval_every < 0 or self.eval_episodes < 1:
             raise ValueError(f"eval_every must be >= 0 and eval_episodes >= 1, got "
                              f"{self.eval_every}, {self.eval_episodes}")
+        check_split(self.eval_split, "eval_split")
         if not self.length_scale > 0:
             raise ValueError(f"length_scale must be > 0, got {self.length_scale}")
         lowest = CurriculumConfig.minimum
@@ -138,6 +145,11 @@ class TrainConfig:
         if unknown:
             raise ValueError(f"unknown training option(s) {unknown}; valid: {sorted(known)}")
         return cls(**values)
+
+    @classmethod
+    def from_saved(cls, values: dict) -> TrainConfig:
+        """A run's saved configuration, from whichever version saved it (SAVED_BEFORE)."""
+        return cls.from_dict({**SAVED_BEFORE, **values})
 
     def save(self, path: Path) -> None:
         path.write_text(json.dumps(self.to_dict(), indent=2) + "\n")

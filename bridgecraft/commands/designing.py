@@ -26,21 +26,42 @@ def policy_checkpoint(checkpoint: Path | None) -> Path:
 
 
 def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool = False,
-                   seed: int = 0) -> Designer:
-    """The designer `--designer name` means; only the policy takes the other arguments."""
+                   seed: int = 0, search: int = 0) -> Designer:
+    """The designer `--designer name` means; only the policy takes the other arguments. With
+    `search` K > 0, the best of the policy's deterministic design and K - 1 stochastic ones
+    (`designers/search.py`)."""
+    if search and (name != "policy" or stochastic):
+        given = "--stochastic" if name == "policy" else f"--designer {name}"
+        raise ValueError(f"--search applies to the deterministic policy only, got {given}")
     if name != "policy":
         return make_designer(name)
-    return make_designer("policy", checkpoint=policy_checkpoint(checkpoint),
-                         stochastic=stochastic, seed=seed)
+    checkpoint = policy_checkpoint(checkpoint)
+    if not search:
+        return make_designer("policy", checkpoint=checkpoint, stochastic=stochastic, seed=seed)
+    from bridgecraft.designers.search import SearchDesigner
+
+    # One loaded policy serves every proposal: only its sampling and seed change.
+    deterministic = make_designer("policy", checkpoint=checkpoint)
+    samples: dict[int, Designer] = {}
+
+    def propose(k: int) -> Designer:
+        if k == 0:
+            return deterministic
+        if k not in samples:
+            samples[k] = make_designer("policy", checkpoint=checkpoint, stochastic=True, seed=k)
+        return samples[k]
+
+    return SearchDesigner(propose, candidates=search)
 
 
 def design(width: float, designer: str = "policy", checkpoint: Path | None = None,
            stochastic: bool = False, center: float = 0.0, seed: int = 0,
-           image: Path | None = None, video: Path | None = None) -> DesignOutcome:
+           image: Path | None = None, video: Path | None = None,
+           search: int = 0) -> DesignOutcome:
     """A design episode of `designer` on a gap of `width` at `center`, with its pictures
     written where asked (checked first, so that bad input writes nothing)."""
     check_picture_paths(image, video)
-    outcome = run_design(width, named_designer(designer, checkpoint, stochastic, seed),
+    outcome = run_design(width, named_designer(designer, checkpoint, stochastic, seed, search),
                          center=center, seed=seed, record=bool(image or video))
     save_design_pictures(outcome, image, video)
     return outcome

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from bridgecraft.agents.train_config import TrainConfig
 from bridgecraft.commands.designing import policy_checkpoint
-from bridgecraft.env.tasks import EVAL_EPISODES
+from bridgecraft.env.tasks import EVAL_EPISODES, split_seed
 
 
 def train_config(base: dict | None = None, config_file: Path | None = None,
@@ -44,25 +44,30 @@ def train(out: Path, config: TrainConfig | None, resume: bool = False,
 
 
 def branch_base(snapshot: Path) -> dict:
-    """The training configuration of the run that saved `snapshot`."""
+    """The training configuration of the run that saved `snapshot`, with the values its
+    version ran with where it predates a field (a branch of an older run evaluates on the
+    test split, as its copied rows did, unless --set eval_split=val)."""
     from bridgecraft.agents.checkpoint import load
 
-    return load(snapshot)["train_config"]
+    return TrainConfig.from_saved(load(snapshot)["train_config"]).to_dict()
 
 
 def evaluate(checkpoint: Path | None = None, cases: str = "hard", episodes: int = EVAL_EPISODES,
-             seed: int = 0, stochastic: bool = False, oracle_budget: bool = False) -> dict:
+             seed: int = 0, stochastic: bool = False, oracle_budget: bool = False,
+             split: str = "test") -> dict:
     """The policy of `checkpoint` (default: the shipped model, the designer `bridgecraft
-    design` uses) on fixed cases."""
+    design` uses) on the fixed case set `seed` of `split` (test or val)."""
     from bridgecraft.agents.checkpoint import load_policy_and_tasks
     from bridgecraft.agents.evaluate import evaluate as evaluate_policy
 
     if episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {episodes}")
+    split_seed(seed, split)  # a bad --seed or --split is refused before the model loads
     checkpoint = policy_checkpoint(checkpoint)
     policy, scene, task = load_policy_and_tasks(checkpoint)
     figures = evaluate_policy(policy, scene, task, cases=cases, episodes=episodes, seed=seed,
-                              deterministic=not stochastic, oracle_budget=oracle_budget)
+                              deterministic=not stochastic, oracle_budget=oracle_budget,
+                              split=split)
     return {**figures, "checkpoint": str(checkpoint)}
 
 

@@ -4,7 +4,12 @@
 - Action: MultiDiscrete (block, y bin, z bin, angle bin) on the TaskConfig grids. A target
   whose footprint misses the valley is the reset action: the block returns to staging.
 - Reward: the paper's four-part reward on the settled state after every step
-  (`bridgecraft.env.reward`); `info` carries each term.
+  (`bridgecraft.env.reward`, with our training-only terms at weight 0 by default); `info`
+  carries each term.
+- Placement noise (ours, for training; off in the paper's MDP): with
+  `TaskConfig.placement_noise_m` or `placement_noise_deg` > 0 each target is offset by
+  Gaussian noise before the teleport, drawn from the env's stream; `info["placement_offset"]`
+  holds the offset applied.
 - Episodes last `TaskConfig.horizon` steps (truncation), as in the paper; set
   `terminate_on_success` to end them at the first success instead.
 - Gap: a hard case with probability `hard_case_prob` (settable at run time by a curriculum,
@@ -85,13 +90,17 @@ class BridgeEnv(gym.Env):
         if instruction.block >= self.blocks_available:
             raise ValueError(f"block {instruction.block} is not available in this episode: "
                              f"its budget is blocks 0 to {self.blocks_available - 1}")
-        result = self.sim.place(instruction.block, instruction.y, instruction.z,
-                                instruction.angle)
+        offset = self._placement_offset()
+        result = self.sim.place(instruction.block, instruction.y + offset["y"],
+                                instruction.z + offset["z"], instruction.angle + offset["angle"])
         self.step_count += 1
         heights, on_block = self.sim.skyline_caster.cast(self.sim.data)
         covered = self.sim.skyline_caster.covered(heights, on_block)
         blocks_used = int(self.sim.active.sum())
-        terms = reward_terms(covered, heights, blocks_used, self.scene.num_blocks, self.task)
+        # The top of a flat deck lying on the cliff tops: R_level's target height.
+        deck_height = self.scene.cliff_height + self.scene.block_thickness
+        terms = reward_terms(covered, heights, blocks_used, self.scene.num_blocks, self.task,
+                             on_block=on_block, deck_height=deck_height)
         success = bool(terms.success)
         info = {
             "success": success,
@@ -104,10 +113,24 @@ class BridgeEnv(gym.Env):
             "reset_action": result.reset_action,
             "reset_blocks": result.reset_blocks,
             "instruction": instruction.to_dict(),
+            "placement_offset": offset,
         }
         terminated = success and self.task.terminate_on_success
         truncated = self.step_count >= self.task.horizon
         return self.current_observation(), terms.total, terminated, truncated, info
+
+    def _placement_offset(self) -> dict[str, float]:
+        """The teleport's error for this placement (TaskConfig.placement_noise_m and _deg):
+        Gaussian offsets in y, z (metres) and angle (degrees) from the env's own stream, so a
+        seeded episode repeats; nothing is drawn for a noise of 0, so that runs without it
+        keep the paper's random stream. It applies to every target, a reset action's too."""
+        offset = {"y": 0.0, "z": 0.0, "angle": 0.0}
+        noise_m, noise_deg = self.task.placement_noise_m, self.task.placement_noise_deg
+        if noise_m > 0:
+            offset["y"], offset["z"] = (float(v) for v in self.np_random.normal(0.0, noise_m, 2))
+        if noise_deg > 0:
+            offset["angle"] = float(self.np_random.normal(0.0, noise_deg))
+        return offset
 
     def get_state(self) -> dict:
         """The episode in progress, for exact resumption (plain Python types)."""

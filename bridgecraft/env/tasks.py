@@ -9,6 +9,16 @@ import numpy as np
 from bridgecraft.config import SceneConfig, TaskConfig
 
 EVAL_EPISODES = 100  # the paper evaluates its policies on 100 hard cases
+# Case sets come in two splits: `test` (the documented figures) and `val` (every choice made
+# while developing: which change to keep, which checkpoint to ship, when to stop). The case
+# set numbered `seed` of a split is drawn from numpy's generator seeded with the 64-bit
+# integer whose low 32 bits are `seed` and whose high 32 bits are the split's stream:
+# test's stream is 0, so its case sets are those of `default_rng(seed)` as before splits
+# existed; val's is 1. Seeds are refused outside [0, 2**32), so no (split, seed) pair can
+# name another pair's generator.
+SPLIT_STREAMS = {"test": 0, "val": 1}
+SPLITS = tuple(SPLIT_STREAMS)
+SEED_BITS = 32
 GRID_TOLERANCE = 1e-9  # metres: a valley edge exactly on the grid's end is on the grid
 
 
@@ -50,13 +60,31 @@ def check_valley(gap: float, center: float, task: TaskConfig) -> None:
                      f"{valid}")
 
 
+def check_split(split: str, name: str = "split") -> None:
+    if split not in SPLIT_STREAMS:
+        raise ValueError(f"{name} must be one of {', '.join(SPLITS)}, got {split!r}")
+
+
+def split_seed(seed: int, split: str = "test") -> int:
+    """The generator seed of `split`'s case set `seed` (see SPLIT_STREAMS): the seed itself
+    for test, seed + 2**32 for val."""
+    check_split(split)
+    if not 0 <= seed < 2 ** SEED_BITS:
+        # A larger seed would reach into the split's bits: test's seed 2**32 is val's seed 0.
+        raise ValueError(f"case seed must be in [0, {2 ** SEED_BITS - 1}] (the bits above "
+                         f"select the split: test seed 2**{SEED_BITS} would draw val seed 0's "
+                         f"cases), got {seed}")
+    return seed + (SPLIT_STREAMS[split] << SEED_BITS)
+
+
 def case_set(count: int, seed: int, scene: SceneConfig, task: TaskConfig,
-             kind: str = "hard") -> list[Case]:
-    """A fixed, seeded set of evaluation cases: `hard` (all hard) or `all` (uniform)."""
+             kind: str = "hard", split: str = "test") -> list[Case]:
+    """A fixed, seeded set of evaluation cases: `hard` (all hard) or `all` (uniform), of the
+    `test` or the `val` split (SPLIT_STREAMS)."""
     if kind not in ("hard", "all"):
         raise ValueError(f"case kind must be 'hard' or 'all', got {kind!r}")
     if count < 1:
         raise ValueError(f"case count must be >= 1, got {count}")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(split_seed(seed, split))
     p = 1.0 if kind == "hard" else 0.0
     return [sample_case(rng, scene, task, p) for _ in range(count)]
