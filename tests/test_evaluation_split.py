@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 
+from bridgecraft.agents.checkpoint import load_policy
 from bridgecraft.agents.evaluate import FLAT_DECK_1CM_M, evaluate, summarise
 from bridgecraft.agents.train import _evaluate_hard, make_policy, train
 from bridgecraft.agents.train_config import TrainConfig
@@ -15,6 +16,7 @@ from bridgecraft.cli import build_parser, main
 from bridgecraft.commands.training import branch_base
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.env.tasks import SPLITS, case_set, sample_case, split_seed
+from bridgecraft.shipped import shipped_model_path
 
 SCENE, TASK = SceneConfig(), TaskConfig()
 TINY = dict(num_envs=4, n_steps=8, n_minibatches=2, n_epochs=1, ppg_aux_epochs=1,
@@ -81,6 +83,30 @@ def test_flat_success_rate_counts_solved_flat_decks_over_all_cases():
     assert FLAT_DECK_1CM_M == 0.01
 
 
+def test_robust_rate_is_the_share_of_cases_solved_with_a_design_that_passes_the_margins():
+    records = [{**record(True, 0.0), "robust": True}, {**record(True, 0.2), "robust": False},
+               {**record(False, 0.0), "robust": False}]
+    assert summarise(records)["robust_rate"] == pytest.approx(1 / 3)
+    assert summarise([record(True, 0.0)])["robust_rate"] is None  # not checked
+
+
+def test_evaluate_runs_the_margin_check_on_each_solved_design(monkeypatch):
+    checked = []
+
+    def margins(instructions, scene, gap, center):
+        checked.append((len(instructions), gap))
+        return True
+
+    monkeypatch.setattr("bridgecraft.agents.evaluate.robust", margins)
+    policy = load_policy(shipped_model_path())
+    figures = evaluate(policy, cases="all", episodes=3, seed=0, split="val")
+    solved = round(figures["success_rate"] * 3)
+    assert len(checked) == solved and all(n == TASK.horizon for n, _ in checked)
+    assert figures["robust_rate"] == figures["success_rate"]
+    assert evaluate(policy, cases="all", episodes=3, seed=0, split="val",
+                    margins=False)["robust_rate"] is None
+
+
 def test_split_flag_parses_and_bad_values_are_refused(capsys):
     parser = build_parser()
     assert parser.parse_args(["evaluate"]).split == "test"
@@ -122,7 +148,7 @@ def test_periodic_evaluation_uses_val(tmp_path, monkeypatch):
         seen.append(kwargs["split"])
         return {"split": kwargs["split"], "success_rate": 0.0, "mean_return": 0.0,
                 "mean_blocks_used": 0.0, "minimal_material_rate": None,
-                "flat_deck_rate": None, "flat_success_rate": None}
+                "flat_deck_rate": None, "flat_success_rate": None, "robust_rate": None}
 
     monkeypatch.setattr("bridgecraft.agents.train.evaluate", spy)
     config = TrainConfig(**{**TINY, "task": {"horizon": 2}})

@@ -8,9 +8,11 @@ always the minimum: the policy builds some with fewer), how many blocks were use
 bridge size, the flatness term R_flat, the deck's total height variation in metres and the
 share of decks flat within the paper's tolerance d (whatever reward the policy was trained
 with); over all cases, the share solved with a deck flat within d, and within 1 cm, also by
-bridge size; and the two emergent behaviours the paper shows, as rates per episode:
-*corrections* (a block already standing in the valley is placed again somewhere else in the
-valley) and *removals* (a block in the valley is sent back to staging by a reset action).
+bridge size, and the share solved with a design that passes the arm's margin check
+(`robust_rate`, `design/robustness.py`); and the two emergent behaviours the paper shows,
+as rates per episode: *corrections* (a block already standing in the valley is placed
+again somewhere else in the valley) and *removals* (a block in the valley is sent back to
+staging by a reset action).
 A diagnostic option offers each case only the oracle's number of blocks.
 Cases come from the `test` split (the documented figures) or the `val` split (for choices
 made while developing); `bridgecraft.env.tasks.SPLIT_STREAMS` defines both.
@@ -24,6 +26,7 @@ import torch
 from bridgecraft.agents.policy import BlueprintPolicy
 from bridgecraft.config import SceneConfig, TaskConfig, paper_mdp
 from bridgecraft.design import min_blocks_or_none
+from bridgecraft.design.robustness import robust
 from bridgecraft.env import BridgeEnv, case_set
 from bridgecraft.env.tasks import EVAL_EPISODES, Case, check_split
 
@@ -48,7 +51,8 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
         obs.append(env.reset(seed=seed + i, options=options)[0])
     obs = np.stack(obs)
     records = [{"gap": c.gap, "center": c.center, "min_blocks": least, "return": 0.0,
-                "corrections": 0, "removals": 0} for c, least in zip(cases, minimum)]
+                "corrections": 0, "removals": 0, "instructions": []}
+               for c, least in zip(cases, minimum)]
     for _ in range(task.horizon):
         actions = policy.act(torch.from_numpy(obs), deterministic=deterministic)[0].numpy()
         next_obs = []
@@ -57,6 +61,7 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
             was_in_valley = bool(env.sim.active[block])
             observation, reward, _, _, info = env.step(action)
             record["return"] += reward
+            record["instructions"].append(env.decode(action))
             if was_in_valley:
                 if info["reset_action"]:
                     record["removals"] += 1
@@ -131,6 +136,8 @@ def summarise(records: list[dict]) -> dict:
         "flat_success_rate": flat_success_rate(records, paper_tolerance),
         "flat_success_rate_1cm": flat_success_rate(records, FLAT_DECK_1CM_M),
         "flat_success_by_min_blocks": flat_success_by_min_blocks(records, paper_tolerance),
+        "robust_rate": (float(np.mean([r["robust"] for r in records]))
+                        if all("robust" in r for r in records) else None),
         "mean_return": float(np.mean([r["return"] for r in records])),
         "correction_rate": float(np.mean([r["corrections"] > 0 for r in records])),
         "removal_rate": float(np.mean([r["removals"] > 0 for r in records])),
@@ -140,15 +147,21 @@ def summarise(records: list[dict]) -> dict:
 def evaluate(policy: BlueprintPolicy, scene: SceneConfig | None = None,
              task: TaskConfig | None = None, cases: str = "hard",
              episodes: int = EVAL_EPISODES, seed: int = 0, deterministic: bool = True,
-             oracle_budget: bool = False, split: str = "test") -> dict:
+             oracle_budget: bool = False, split: str = "test", margins: bool = True) -> dict:
     """The policy in the paper's MDP, whatever it trained on, on the case set `seed` of
     `split` (test, seed 0: the documented figures); `oracle_budget` (a diagnostic, not the
     paper's test) offers each case only the oracle's number of blocks. The episodes' env
-    and torch seeds are `seed` (+ the case's index) in either split: the cases differ."""
+    and torch seeds are `seed` (+ the case's index) in either split: the cases differ.
+    `margins` runs the arm's margin check (`design/robustness.py`) on every solved design:
+    `robust_rate` (None without it) is the share of cases solved with a design that passes."""
     check_split(split)
     scene = scene if scene is not None else SceneConfig()
     task = paper_mdp(task if task is not None else TaskConfig())
     chosen = case_set(episodes, seed, scene, task, cases, split)
     records = run_episodes(policy, chosen, scene, task, deterministic, seed, oracle_budget)
+    if margins:
+        for record in records:
+            record["robust"] = bool(record["success"]) and robust(
+                record["instructions"], scene, record["gap"], record["center"])
     return {"cases": cases, "split": split, "seed": seed, "deterministic": deterministic,
             "oracle_budget": oracle_budget, **summarise(records)}
