@@ -28,8 +28,8 @@ def policy_checkpoint(checkpoint: Path | None) -> Path:
 def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool = False,
                    seed: int = 0, search: int = 0) -> Designer:
     """The designer `--designer name` means; only the policy takes the other arguments. With
-    `search` K > 0, the best of the policy's deterministic design and K - 1 stochastic ones
-    (`designers/search.py`)."""
+    `search` K > 0, the best of the policy's deterministic design and K - 1 stochastic ones,
+    the arm's margin check among the criteria (`designers/search.py`)."""
     if search and (name != "policy" or stochastic):
         given = "--stochastic" if name == "policy" else f"--designer {name}"
         raise ValueError(f"--search applies to the deterministic policy only, got {given}")
@@ -38,6 +38,7 @@ def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool =
     checkpoint = policy_checkpoint(checkpoint)
     if not search:
         return make_designer("policy", checkpoint=checkpoint, stochastic=stochastic, seed=seed)
+    from bridgecraft.design.robustness import robust
     from bridgecraft.designers.search import SearchDesigner
 
     # One loaded policy serves every proposal: only its sampling and seed change.
@@ -51,7 +52,7 @@ def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool =
             samples[k] = make_designer("policy", checkpoint=checkpoint, stochastic=True, seed=k)
         return samples[k]
 
-    return SearchDesigner(propose, candidates=search)
+    return SearchDesigner(propose, candidates=search, margin=robust)
 
 
 def design(width: float, designer: str = "policy", checkpoint: Path | None = None,
