@@ -365,6 +365,25 @@ def table_placement_check() -> str:
 
 # --- the headline (README and docs/RESULTS.md) ---------------------------------------------
 
+def table_design_quality() -> str:
+    """Issue 47's targets against the shipped model on the val split."""
+    figures = load("docs/results/design_quality.json")
+    hard, whole = figures["hard"], figures["all"]
+    rows = [
+        ["success", rate(hard["success_rate"]), rate(whole["success_rate"]), "≥ 0.95 each"],
+        ["flat success (solved, deck variation < d = 0.1 m)", pct(hard["flat_success_rate"]),
+         pct(whole["flat_success_rate"]), "≥ 90 %"],
+        ["flat success within 1 cm", pct(hard["flat_success_rate_1cm"]),
+         pct(whole["flat_success_rate_1cm"]), ""],
+        ["minimal material (solved with ≤ the oracle's blocks)",
+         pct(hard["minimal_material_rate"]), pct(whole["minimal_material_rate"]), "≥ 90 %"],
+        ["robust (solved, passes the arm's margin check)", pct(hard["robust_rate"]),
+         pct(whole["robust_rate"]), "the arm builds ≥ 95 %"],
+    ]
+    return rows_to_table(["figure (val split, 100 cases)", "hard cases", "whole task space",
+                          "target"], rows)
+
+
 def table_headline() -> str:
     ev = shipped()["evaluation"]
     extra = load("docs/results/policy.json")
@@ -435,6 +454,7 @@ TABLES = {
     "robot-oracle": table_robot_oracle,
     "robot-policy": table_robot_policy,
     "placement-check": table_placement_check,
+    "design-quality": table_design_quality,
 }
 
 
