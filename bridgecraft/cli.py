@@ -41,6 +41,16 @@ def _width(text: str) -> float:
     return value
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if value < 0:  # numpy's and Gymnasium's seeds are non-negative
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
 def _candidates(text: str) -> int:
     from bridgecraft.designers.search import MAX_CANDIDATES
 
@@ -73,12 +83,12 @@ def build_parser() -> argparse.ArgumentParser:
     design = commands.add_parser("design", help="design a bridge for one cliff distance")
     _add_gap(design)
     design.add_argument("--stochastic", action="store_true", help="sample the policy")
-    design.add_argument("--seed", type=int, default=0,
+    design.add_argument("--seed", type=_seed, default=0,
                         help="seed of the episode and of the policy's samples (default 0)")
     design.add_argument("--search", type=_candidates, default=0, metavar="K",
                         help="the best of K designs of the policy (its deterministic one and "
-                             "K - 1 samples), judged in the design simulator (default 0: the "
-                             "deterministic design alone)")
+                             "K - 1 samples, seeded --seed + 1 ...), judged in the design "
+                             "simulator (default 0: the deterministic design alone)")
     design.add_argument("--image", type=Path, help="PNG of the final scene")
     design.add_argument("--video", type=Path, help="GIF or MP4, one frame per instruction")
     design.add_argument("--json", action="store_true", help="print one JSON object")
@@ -96,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="build the policy's own design even where it does not tolerate "
                             "the arm's placement errors (default: a sampled one that does, or "
                             "the oracle's)")
-    build.add_argument("--seed", type=int, default=0,
+    build.add_argument("--seed", type=_seed, default=0,
                        help="seed of the design episode and of the arm's errors (default 0)")
     build.add_argument("--image", type=Path, help="PNG of the built bridge")
     build.add_argument("--video", type=Path, help="GIF or MP4 of the construction")
@@ -115,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="rollout processes, 0 to step every environment in this process "
                             "(default: one per core, at most --num-envs)")
     train.add_argument("--num-envs", type=int, help="parallel environments (default 32)")
-    train.add_argument("--seed", type=int, help="seed of the run (default 0)")
+    train.add_argument("--seed", type=_seed, help="seed of the run (default 0)")
     train.add_argument("--config", type=Path, help="JSON file of TrainConfig fields")
     train.add_argument("--set", action="append", default=[], metavar="FIELD=JSON",
                        help="override any TrainConfig field, e.g. --set n_epochs=4")
@@ -160,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     ablation.add_argument("--total-steps", type=int, default=5_000_000,
                           help="env steps per run (default 5e6, the budget of the shipped model's "
                                "first stage)")
-    ablation.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2],
+    ablation.add_argument("--seeds", type=_seed, nargs="+", default=[0, 1, 2],
                           help="training seeds, distinct (default 0 1 2)")
     ablation.add_argument("--variants", nargs="+", default=None,
                           help="default: all five, PPG shared first")

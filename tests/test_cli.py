@@ -240,3 +240,17 @@ def test_bad_search_is_one_line(args, message, capsys):
     assert main(["design", "--width", "0.22", *args]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("args", [
+    ["design", "--width", "0.2", "--designer", "oracle", "--seed", "-1"],
+    ["build", "--width", "0.2", "--designer", "oracle", "--seed", "-1"],
+    ["train", "--out", "never-written", "--seed", "-1"],
+    ["ablation", "--out", "never-written", "--seeds", "0", "-1"],
+])
+def test_a_negative_seed_is_one_line(args, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "must be >= 0, got -1" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "never-written").exists()

@@ -92,3 +92,16 @@ def test_a_later_deck_is_aimed_at_the_deck_as_placed():
     assert poses[left.block, 1] == pytest.approx(left.y - 0.003, abs=0.0005)
     assert joint == pytest.approx(robustness.ABUT_CLEARANCE, abs=0.0005)
     assert sim.is_success()
+
+
+def test_the_arms_distances_mirrored_by_the_check_are_the_arms():
+    """The design layer does not import the robot, so it keeps its own copies: they must
+    stay equal to the arm's build parameters."""
+    from bridgecraft.design import robustness
+    from bridgecraft.robot.params import BUILD_PARAMS
+
+    mirrors = {"ABUT_RANGE": "abut_range", "ABUT_CLEARANCE": "abut_clearance",
+               "CRACK_LIMIT": "crack_limit", "CRACK_MERGE": "crack_gap_tolerance",
+               "PUSH_ROOM": "push_room", "SEEN_TOP_BAND": "top_band"}
+    for copy, field in mirrors.items():
+        assert getattr(robustness, copy) == getattr(BUILD_PARAMS, field), copy

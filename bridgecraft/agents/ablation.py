@@ -72,7 +72,8 @@ def _run_figures(directory: Path, episodes: int) -> dict:
     path = directory / (MODEL if (directory / MODEL).is_file() else CHECKPOINT)
     payload = ckpt.load(path)
     policy, scene, task = ckpt.policy_and_tasks(payload, path)
-    figures = evaluate(policy, scene, task, cases="hard", episodes=episodes)
+    figures = evaluate(policy, scene, task, cases="hard", episodes=episodes,
+                       margins=False)  # Table I is the paper's comparison: success alone
     facts = ckpt.run_facts(payload)
     return {"run": directory.name, "finished": ckpt.run_finished(facts),
             "env_steps": facts["env_steps"],

@@ -80,8 +80,8 @@ def run_facts(payload: dict) -> dict:
 
 
 def run_finished(facts: dict) -> bool:
-    """Whether the run reached its budget, by its steps (a run's final model.pt is not
-    committed, so its absence does not mean the run is unfinished)."""
+    """Whether the run reached its budget, by its steps (not by the files present: a
+    finished run keeps its model.pt in git but not its checkpoint.pt)."""
     steps, budget = facts.get("env_steps"), (facts.get("train_config") or {}).get("total_steps")
     return steps is not None and budget is not None and steps >= budget
 

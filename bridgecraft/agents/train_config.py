@@ -91,6 +91,8 @@ class TrainConfig:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.snapshot_every < 0:
             raise ValueError(f"snapshot_every must be >= 0, got {self.snapshot_every}")
+        if self.seed < 0:  # numpy's and Gymnasium's seeds are non-negative
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
         if self.eval_every < 0 or self.eval_episodes < 1:
             raise ValueError(f"eval_every must be >= 0 and eval_episodes >= 1, got "
                              f"{self.eval_every}, {self.eval_episodes}")

@@ -28,8 +28,9 @@ def policy_checkpoint(checkpoint: Path | None) -> Path:
 def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool = False,
                    seed: int = 0, search: int = 0) -> Designer:
     """The designer `--designer name` means; only the policy takes the other arguments. With
-    `search` K > 0, the best of the policy's deterministic design and K - 1 stochastic ones,
-    the arm's margin check among the criteria (`designers/search.py`)."""
+    `search` K > 0, the best of the policy's deterministic design and K - 1 stochastic ones
+    (sampled with seeds seed + 1 ... seed + K - 1), the arm's margin check among the criteria
+    (`designers/search.py`)."""
     if search and (name != "policy" or stochastic):
         given = "--stochastic" if name == "policy" else f"--designer {name}"
         raise ValueError(f"--search applies to the deterministic policy only, got {given}")
@@ -41,7 +42,8 @@ def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool =
     from bridgecraft.design.robustness import robust
     from bridgecraft.designers.search import SearchDesigner
 
-    # One loaded policy serves every proposal: only its sampling and seed change.
+    # One loaded policy serves every proposal (proposal 0 runs first and loads it): only the
+    # sampling and its seed change.
     deterministic = make_designer("policy", checkpoint=checkpoint)
     samples: dict[int, Designer] = {}
 
@@ -49,10 +51,12 @@ def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool =
         if k == 0:
             return deterministic
         if k not in samples:
-            samples[k] = make_designer("policy", checkpoint=checkpoint, stochastic=True, seed=k)
+            samples[k] = make_designer("policy", checkpoint=checkpoint, stochastic=True,
+                                       seed=seed + k)
+            samples[k].policy = deterministic.policy  # loaded by proposal 0's episode
         return samples[k]
 
-    return SearchDesigner(propose, candidates=search, margin=robust)
+    return SearchDesigner(propose, candidates=search, margin=robust, seed=seed)
 
 
 def design(width: float, designer: str = "policy", checkpoint: Path | None = None,

@@ -40,18 +40,20 @@ class Candidate:
 
 
 class SearchDesigner:
-    """The best of `candidates` designs of `propose(k)` (k = 0 deterministic, k > 0 the
-    stochastic design with seed k), judged as the module says; `margin` is the optional
-    check that a design leaves a bridge the arm can build."""
+    """The best of `candidates` designs of `propose(k)` (k = 0 deterministic, k > 0 a
+    stochastic design), judged as the module says; `margin` is the optional check that a
+    design leaves a bridge the arm can build; `seed` resets each candidate's episode and
+    should be the seed the played episode is reset with."""
 
     name = "search"
 
     def __init__(self, propose: Callable[[int], Designer], candidates: int = 8,
-                 margin: MarginCheck | None = None):
+                 margin: MarginCheck | None = None, seed: int = 0):
         if not 1 <= candidates <= MAX_CANDIDATES:
             raise ValueError(f"search candidates must be in [1, {MAX_CANDIDATES}], got "
                              f"{candidates}")
         self.propose, self.candidates, self.margin = propose, candidates, margin
+        self.seed = seed  # the candidates' episodes are reset with it, as the played one is
         self.considered: list[Candidate] = []  # of the last `start`, in proposal order
         self.chosen: Candidate | None = None
         self._actions: list[np.ndarray] = []
@@ -69,8 +71,8 @@ class SearchDesigner:
 
     def _judge(self, proposal: int, gap: float, center: float, scene: SceneConfig,
                task: TaskConfig) -> Candidate:
-        outcome = run_design(gap, self.propose(proposal), center=center, scene=scene,
-                             task=task)
+        outcome = run_design(gap, self.propose(proposal), center=center, seed=self.seed,
+                             scene=scene, task=task)
         flat = outcome.success and outcome.roughness_m < TaskConfig().flat_tolerance
         margin = None
         if self.margin is not None:

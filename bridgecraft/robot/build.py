@@ -46,7 +46,9 @@ class _Forwarded:
     """A Builder attribute that lives on one of its parts (the shared context or a skill):
     reading or assigning it on the builder reads or assigns it there. The build's state and
     single skill steps stay reachable as builder attributes, as they were before the skills
-    were split out; tests set up the state and stub single steps through them."""
+    were split out; tests set up the state and stub single steps through them. The skills
+    hold the arm and the parameters from their construction: assign those on the context
+    before the skills are made, not on a built Builder."""
 
     def __init__(self, part: str, name: str | None = None):
         self.part, self.name = part, name
@@ -73,6 +75,8 @@ class Builder:
     pillars = _Forwarded("context")
     occupied_spots = _Forwarded("context")
     joints = _Forwarded("context")
+    region = _Forwarded("context", "staging_region")
+    square_section = _Forwarded("context")
     pick = _Forwarded("moves")
     place = _Forwarded("moves")
     staged_blocks = _Forwarded("moves")

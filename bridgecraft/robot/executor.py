@@ -15,6 +15,7 @@ from __future__ import annotations
 import warnings
 from dataclasses import fields
 
+from bridgecraft.robot.arm import BOX_CORNERS
 from bridgecraft.robot.build import Builder, effective_targets
 from bridgecraft.robot.cracks import deck_joints
 from bridgecraft.robot.grasps import (
@@ -33,9 +34,10 @@ from bridgecraft.robot.params import BUILD_PARAMS
 from bridgecraft.robot.report import BuildReport, Placement
 
 __all__ = [
-    "LYING_ACROSS", "BuildReport", "Builder", "Placement", "box_symmetries", "deck_joints",
-    "effective_targets", "placement_grasps", "pre_place_moves", "rotation_x", "rotation_z",
-    "square_top_down", "square_top_down_turns", "squared_in_hand", "upright_in_hand",
+    "BOX_CORNERS", "LYING_ACROSS", "BuildReport", "Builder", "Placement", "box_symmetries",
+    "deck_joints", "effective_targets", "placement_grasps", "pre_place_moves", "rotation_x",
+    "rotation_z", "square_top_down", "square_top_down_turns", "squared_in_hand",
+    "upright_in_hand",
 ]
 
 warnings.warn("bridgecraft.robot.executor is deprecated: import Builder from "

@@ -29,7 +29,7 @@ Offset = tuple[float, float, float]
 NO_OFFSET: Offset = (0.0, 0.0, 0.0)
 
 
-class Placement(Protocol):
+class InstructionLike(Protocol):
     block: int
     y: float
     z: float
@@ -67,7 +67,7 @@ def prepared_sim(scene: SceneConfig, gap: float, center: float = 0.0,
     return sim
 
 
-def replay_steps(instructions: Iterable[Placement], sim: BridgeSim,
+def replay_steps(instructions: Iterable[InstructionLike], sim: BridgeSim,
                  perturbations: Mapping[int, Offset] | None = None) -> Iterator[PlaceResult]:
     """Place each instruction on `sim` from the state it is in, yielding each `PlaceResult`
     with the sim in the state after that placement (a caller may stop early).
@@ -83,7 +83,7 @@ def replay_steps(instructions: Iterable[Placement], sim: BridgeSim,
         yield sim.place(instruction.block, y, z, angle)
 
 
-def replay(instructions: Iterable[Placement], scene: SceneConfig, gap: float,
+def replay(instructions: Iterable[InstructionLike], scene: SceneConfig, gap: float,
            center: float = 0.0, perturbations: Mapping[int, Offset] | None = None,
            sim: BridgeSim | None = None) -> Replay:
     """Every instruction placed in order on fresh cliffs (`prepared_sim`), optionally off
