@@ -384,6 +384,22 @@ def table_design_quality() -> str:
                           "target"], rows)
 
 
+def table_search() -> str:
+    """The policy alone and with design-time search, on val cases."""
+    figures = load("docs/results/search_val_hard.json")
+    rows = []
+    for name, row in figures.items():
+        if not isinstance(row, dict):
+            continue
+        rows.append([name, str(row["cases"]), rate(row["success_rate"]),
+                     pct(row["flat_success_rate"]), pct(row["minimal_material_rate"]),
+                     pct(row["robust_rate"]), f"{row['design_seconds_median']:.1f}",
+                     f"{row['design_seconds_max']:.1f}"])
+    return rows_to_table([f"designer ({figures['split']} {figures['cases']} cases)", "cases",
+                          "success", "flat success", "minimal material", "robust",
+                          "design s (median)", "design s (max)"], rows)
+
+
 def table_headline() -> str:
     ev = shipped()["evaluation"]
     extra = load("docs/results/policy.json")
@@ -455,6 +471,7 @@ TABLES = {
     "robot-policy": table_robot_policy,
     "placement-check": table_placement_check,
     "design-quality": table_design_quality,
+    "search": table_search,
 }
 
 

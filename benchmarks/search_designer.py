@@ -1,0 +1,76 @@
+"""The policy alone against the policy with design-time search, on the val split.
+
+    .venv/bin/python benchmarks/search_designer.py [--checkpoint PATH] [--cases hard|all]
+        [--episodes 100] [--search 8] [--json FILE]
+
+For each case of the val split (never the test cases: this is for choosing), the designer of
+`bridgecraft design` (the deterministic policy) and `design --search K` each design the gap;
+reported per designer: success, flat success (deck variation under the paper's d), minimal
+material (solved with no more blocks than the oracle), `robust` (solved, passes the arm's
+margin check, `design/robustness.py`) and the median and largest design time in seconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+from bridgecraft.commands.designing import named_designer
+from bridgecraft.config import SceneConfig, TaskConfig
+from bridgecraft.design import min_blocks_or_none
+from bridgecraft.design.robustness import robust
+from bridgecraft.designers import run_design
+from bridgecraft.env.tasks import case_set
+
+
+def row(designs: list[dict]) -> dict:
+    solved = [d for d in designs if d["success"]]
+    minimal = [d["blocks_used"] <= d["min_blocks"] for d in solved if d["min_blocks"]]
+    times = [d["seconds"] for d in designs]
+    return {"cases": len(designs),
+            "success_rate": len(solved) / len(designs),
+            "flat_success_rate": sum(d["flat"] for d in designs) / len(designs),
+            "minimal_material_rate": sum(minimal) / len(minimal) if minimal else None,
+            "robust_rate": sum(d["robust"] for d in designs) / len(designs),
+            "design_seconds_median": statistics.median(times),
+            "design_seconds_max": max(times)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--checkpoint", type=Path, help="the policy (default: the shipped model)")
+    parser.add_argument("--cases", choices=["hard", "all"], default="hard")
+    parser.add_argument("--episodes", type=int, default=100, help="val cases (default 100)")
+    parser.add_argument("--search", type=int, default=8, help="candidates K (default 8)")
+    parser.add_argument("--json", type=Path, help="write the figures here too")
+    args = parser.parse_args()
+    scene, task = SceneConfig(), TaskConfig()
+    d = task.flat_tolerance
+    designers = {"policy": named_designer("policy", args.checkpoint),
+                 f"policy + search {args.search}": named_designer("policy", args.checkpoint,
+                                                                  search=args.search)}
+    results: dict[str, list[dict]] = {name: [] for name in designers}
+    for case in case_set(args.episodes, 0, scene, task, args.cases, split="val"):
+        least = min_blocks_or_none(case.gap, case.center, scene, task)
+        for name, designer in designers.items():
+            start = time.perf_counter()
+            outcome = run_design(case.gap, designer, center=case.center, scene=scene, task=task)
+            seconds = time.perf_counter() - start
+            results[name].append({
+                "gap": case.gap, "success": outcome.success, "blocks_used": outcome.blocks_used,
+                "min_blocks": least, "seconds": seconds,
+                "flat": outcome.success and outcome.roughness_m < d,
+                "robust": outcome.success and robust(outcome.instructions, scene, case.gap,
+                                                     case.center)})
+    figures = {"split": "val", "cases": args.cases, "checkpoint": str(args.checkpoint or
+               "the shipped model"), **{name: row(rows) for name, rows in results.items()}}
+    print(json.dumps(figures, indent=1))
+    if args.json:
+        args.json.write_text(json.dumps(figures, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
