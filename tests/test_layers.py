@@ -31,6 +31,7 @@ LAYERS = {
     # `shipped` only locates the package's model files.
     "__init__": (0, "base"), "config": (0, "base"), "blueprint": (0, "base"),
     "registration": (0, "base"), "shipped": (0, "base"), "models": (0, "base"),
+    "deprecation": (0, "base"),
     "sim": (1, "sim"),
     "design": (2, "design"),  # the oracle, structure and placement checks replay in the sim
     "env": (3, "env"),
