@@ -41,26 +41,26 @@ def _width(text: str) -> float:
     return value
 
 
-def _seed(text: str) -> int:
+def _whole_number(text: str, low: int, high: int | None = None) -> int:
+    """`text` as an int in [low, high] (no upper bound without `high`), else one clear error."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if value < 0:  # numpy's and Gymnasium's seeds are non-negative
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    if value < low or (high is not None and value > high):
+        valid = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise argparse.ArgumentTypeError(f"must be {valid}, got {value}")
     return value
+
+
+def _seed(text: str) -> int:
+    return _whole_number(text, 0)  # numpy's and Gymnasium's seeds are non-negative
 
 
 def _candidates(text: str) -> int:
     from bridgecraft.designers.search import MAX_CANDIDATES
 
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if not 0 <= value <= MAX_CANDIDATES:
-        raise argparse.ArgumentTypeError(f"must be in [0, {MAX_CANDIDATES}], got {value}")
-    return value
+    return _whole_number(text, 0, MAX_CANDIDATES)
 
 
 def _add_gap(command: argparse.ArgumentParser) -> None:
