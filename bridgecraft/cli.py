@@ -255,6 +255,10 @@ def build_parser() -> argparse.ArgumentParser:
     plot = commands.add_parser("plot", help="learning curves of run directories")
     plot.add_argument("runs", type=Path, nargs="+", help="run directories")
     plot.add_argument("--out", type=Path, required=True, help="PNG file")
+    plot.add_argument("--figures", choices=["paper", "design-quality"], default="paper",
+                      help="the paper's curves (success on hard cases, training success, "
+                           "return) or the design-quality ones (flat success, minimal "
+                           "material, robust rate, curriculum p)")
 
     bench = commands.add_parser("bench", help="benchmarks")
     bench_kind = bench.add_subparsers(dest="bench", required=True, parser_class=_Parser)
@@ -388,7 +392,7 @@ def _ablation(args) -> int:
 def _plot(args) -> int:
     from bridgecraft.commands.training import plot
 
-    print(plot(args.runs, args.out))
+    print(plot(args.runs, args.out, args.figures))
     return 0
 
 

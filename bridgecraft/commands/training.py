@@ -115,13 +115,14 @@ def ablation(out: Path, total_steps: int, seeds: list[int], variants: list[str] 
     return write_report(out, variants, seeds, episodes=episodes)
 
 
-def plot(runs: list[Path], out: Path) -> Path:
-    """Learning curves of the run directories `runs`, as the PNG `out`."""
+def plot(runs: list[Path], out: Path, figures: str = "paper") -> Path:
+    """Learning curves of the run directories `runs`, as the PNG `out`: the figure set
+    `figures` of `bridgecraft.agents.plot.FIGURE_SETS`."""
     from bridgecraft.agents.plot import plot_runs
     from bridgecraft.sim.render import check_output_path
 
     check_output_path(out, (".png",))
     try:
-        return plot_runs(runs, out)
+        return plot_runs(runs, out, figures=figures)
     except (OSError, KeyError) as error:  # a run directory without its files
         raise ValueError(str(error)) from None
