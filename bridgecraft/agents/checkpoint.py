@@ -18,7 +18,7 @@ import torch
 from bridgecraft.agents.device import cpu_tensors
 from bridgecraft.agents.policy import BlueprintPolicy, PolicyConfig
 from bridgecraft.config import SceneConfig, TaskConfig, paper_mdp
-from bridgecraft.env.observation import OBJECT_DIM
+from bridgecraft.env.observation import OBJECT_DIM, SIZED_OBJECT_DIM
 
 FORMAT_VERSION = 1
 
@@ -42,6 +42,12 @@ def load(path: str | Path) -> dict:
         raise ValueError(f"{path} is not a bridgecraft checkpoint (format "
                          f"{FORMAT_VERSION} expected)")
     return payload
+
+
+def file_sees_sizes(path: str | Path) -> bool:
+    """Whether the model file's or checkpoint's policy has tokens with block lengths."""
+    config = load(path)["policy_config"]
+    return config.get("object_dim", OBJECT_DIM) == SIZED_OBJECT_DIM
 
 
 def save_model(policy: BlueprintPolicy, path: Path, info: dict | None = None) -> None:
@@ -91,9 +97,10 @@ def run_finished(facts: dict) -> bool:
 
 def _policy_from(payload: dict, path, num_y=None, num_z=None, num_angle=None):
     config = PolicyConfig(**payload["policy_config"])
-    if config.object_dim != OBJECT_DIM:
+    if config.object_dim not in (OBJECT_DIM, SIZED_OBJECT_DIM):
         raise ValueError(f"checkpoint {path} was trained on {config.object_dim}-D object "
-                         f"tokens; this environment has {OBJECT_DIM}")
+                         f"tokens; the envs have {OBJECT_DIM} (the paper's) or "
+                         f"{SIZED_OBJECT_DIM} (with block lengths)")
     expected = {"num_y": num_y, "num_z": num_z, "num_angle": num_angle}
     for name, value in expected.items():
         if value is not None and getattr(config, name) != value:

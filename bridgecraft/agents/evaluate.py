@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from bridgecraft.agents.policy import BlueprintPolicy
+from bridgecraft.agents.policy import BlueprintPolicy, sees_sizes
 from bridgecraft.config import SceneConfig, TaskConfig, paper_mdp
 from bridgecraft.design import min_blocks_or_none
 from bridgecraft.design.robustness import robust
@@ -43,7 +43,7 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
     case offers only the oracle's number of blocks (all where the oracle has no design)."""
     torch.manual_seed(seed)
     minimum = [min_blocks_or_none(c.gap, c.center, c.scene_of(scene), task) for c in cases]
-    envs = [BridgeEnv(scene, task) for _ in cases]
+    envs = [BridgeEnv(scene, task, observe_sizes=sees_sizes(policy)) for _ in cases]
     obs = []
     for i, (env, case, least) in enumerate(zip(envs, cases, minimum)):
         options = {"gap": case.gap, "center": case.center}

@@ -88,6 +88,12 @@ class AttentionBlock(nn.Module):
         return self.norm_feed_forward(x + self.feed_forward(x))
 
 
+def sees_sizes(policy: BlueprintPolicy) -> bool:
+    """Whether the policy's tokens carry each block's length (BridgeSizes-v0's), so that its
+    envs must show them; the paper's tokens do not."""
+    return policy.config.object_dim == tokens.SIZED_OBJECT_DIM
+
+
 class Extractor(nn.Module):
     def __init__(self, config: PolicyConfig):
         super().__init__()
@@ -97,6 +103,8 @@ class Extractor(nn.Module):
         scale = torch.ones(config.object_dim)
         if config.length_scale != 1.0:
             scale[tokens.POSITION] = scale[tokens.LINEAR_VELOCITY] = config.length_scale
+            if config.object_dim > tokens.LENGTH_COLUMN:  # a block's length, in metres too
+                scale[tokens.LENGTH_COLUMN] = config.length_scale
         # Not saved in state dicts: it follows from the config, and older files lack it.
         self.register_buffer("input_scale", scale, persistent=False)
 

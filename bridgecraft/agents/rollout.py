@@ -30,7 +30,7 @@ import torch
 from bridgecraft.agents.memory_resets import EnvMemory, MemoryResetConfig
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.env import BridgeEnv
-from bridgecraft.env.observation import OBJECT_DIM
+from bridgecraft.env.observation import object_dim, sizes_observed
 
 # Restarts of lost workers within one iteration before the run gives up: a worker that keeps
 # dying is a broken node or a bug, not bad luck.
@@ -63,7 +63,8 @@ class _EnvSlice:
     def __init__(self, start: int, count: int, scene: SceneConfig, task: TaskConfig,
                  memory: MemoryResetConfig | None = None):
         self.start = start
-        self.envs = [BridgeEnv(scene, task) for _ in range(count)]
+        self.envs = [BridgeEnv(scene, task, observe_sizes=sizes_observed(task))
+                     for _ in range(count)]
         self.hard = [False] * count
         self.returns = [0.0] * count
         self.memory = memory
@@ -198,7 +199,8 @@ class ParallelEnvs:
         self.task = task if task is not None else TaskConfig()
         self.memory = memory  # memory resets (training only), None: every episode fresh
         self.num_envs = num_envs
-        self.observation_shape = (self.scene.num_blocks + 2, OBJECT_DIM)
+        self.observation_shape = (self.scene.num_blocks + 2,
+                                  object_dim(sizes_observed(self.task)))
         self.restarts = 0  # workers restarted after a loss, over the backend's life
         self._hard_case_prob: float | None = None  # the last set: a restarted worker's too
         self._lost: set[int] = set()

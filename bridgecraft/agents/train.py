@@ -43,6 +43,7 @@ from bridgecraft.agents.rollout import (
     remember_recovering,
 )
 from bridgecraft.agents.train_config import TrainConfig
+from bridgecraft.env.observation import object_dim, sizes_observed
 
 CHECKPOINT, MODEL, CONFIG, PROGRESS = "checkpoint.pt", "model.pt", "config.json", "progress.csv"
 SNAPSHOTS = "snapshots"
@@ -54,7 +55,8 @@ def make_policy(config: TrainConfig) -> BlueprintPolicy:
     return BlueprintPolicy(PolicyConfig(
         num_y=task.y_grid.count, num_z=task.z_grid.count, num_angle=task.angle_grid.count,
         arch=config.arch, feature_dim=config.feature_dim, n_attention=config.n_attention,
-        autoregressive=config.autoregressive, length_scale=config.length_scale))
+        autoregressive=config.autoregressive, length_scale=config.length_scale,
+        object_dim=object_dim(sizes_observed(task))))
 
 
 def make_curriculum(config: TrainConfig) -> AdaptiveCurriculum:

@@ -59,7 +59,9 @@ def run_design(width: float, designer: Designer, center: float = 0.0, seed: int 
     Where the blocks are not all the paper's, the outcome holds their lengths, and its
     blueprint says how long each block is (`bridgecraft.blueprint`), so that a builder can
     match it to its blocks."""
-    env = BridgeEnv(scene, task, render_mode="rgb_array" if record else None)
+    # A policy that sees block lengths plays an env that shows them (its own tokens).
+    env = BridgeEnv(scene, task, render_mode="rgb_array" if record else None,
+                    observe_sizes=getattr(designer, "observes_sizes", False))
     options = {"gap": width, "center": center}
     if block_lengths is not None:
         options["block_lengths"] = block_lengths

@@ -27,6 +27,18 @@ TYPE_COLUMN, TIME_COLUMN = 12, 13
 BLOCK_TYPE, CLIFF_TYPE, UNAVAILABLE_TYPE = 0.0, 1.0, 2.0
 
 
+def object_dim(sizes: bool) -> int:
+    """Entries per token: the paper's, or with each block's length (`sizes`)."""
+    return SIZED_OBJECT_DIM if sizes else OBJECT_DIM
+
+
+def sizes_observed(task) -> bool:
+    """Whether a training task's envs show each block's length: a task that draws lengths
+    (`TaskConfig.block_length_choices`) does, so that its policy can tell its blocks apart;
+    the paper's task does not, and its tokens stay the paper's."""
+    return task.block_length_choices is not None
+
+
 def quat_to_euler(quat: np.ndarray) -> np.ndarray:
     """(n, 4) quaternions wxyz -> (n, 3) intrinsic xyz Euler angles (roll, pitch, yaw)."""
     w, x, y, z = quat.T
