@@ -201,6 +201,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="where the update runs: cpu (default), cuda, or auto (cuda where "
                             "torch sees a device, else cpu); collection acts on the CPU. A run "
                             "may resume on another device; only a CPU run is bit-exact")
+    train.add_argument("--update-threads", type=int, default=None, metavar="N",
+                       help="torch threads of a CPU update, in [1, this machine's cores] "
+                            "(default: all of them); 1 keeps the update fast where other "
+                            "jobs share the cores. Results match only between runs with the "
+                            "same N")
     train.add_argument("--no-progress", action="store_true", help="print no progress lines")
 
     evaluate = commands.add_parser("evaluate", help="evaluate a policy on fixed cases")
@@ -337,7 +342,8 @@ def _train(args) -> int:
     config = None if args.resume else _train_config(args, base)
     summary = training.train(args.out, config, resume=args.resume, branch_from=args.branch_from,
                              max_iterations=args.max_iterations, progress=not args.no_progress,
-                             device=args.device, ray=args.ray)
+                             device=args.device, ray=args.ray,
+                             update_threads=args.update_threads)
     print(json.dumps(summary))
     return 0
 

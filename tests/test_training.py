@@ -3,6 +3,7 @@ exact resume, the learning test, bad input and the CLI."""
 
 import csv
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -275,6 +276,8 @@ def test_cli_train_evaluate_design_plot(tmp_path):
     (["train", "--out", "x", "--branch-from", "/none/checkpoint_0025.pt"],
      "checkpoint /none/checkpoint_0025.pt does not exist"),
     (["train", "--out", "x", "--resume", "--branch-from", "y.pt"], "drop --config/--set/"),
+    (["train", "--out", "x", "--update-threads", "0"],
+     f"--update-threads must be in [1, {os.cpu_count()}], got 0"),
     (["ablation", "--out", "x", "--variants", "a2c"], "unknown variant(s) ['a2c']"),
     (["ablation", "--out", "/none/x", "--report-only"], "is not a directory of runs"),
     (["train", "--out", "x", "--set", "epochs=3"], "unknown training option(s) ['epochs']"),

@@ -123,14 +123,16 @@ class _Logger:
 def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
           progress: bool = True, max_iterations: int | None = None,
           branch_from: str | Path | None = None, device: str | torch.device = "cpu",
-          ray_address: str | None = None, cpus: int | None = None) -> dict:
+          ray_address: str | None = None, cpus: int | None = None,
+          update_threads: int | None = None) -> dict:
     """Train until config.total_steps, or until `max_iterations` iterations in all. With
     `resume`, `config` is ignored: the run continues with the configuration it was saved with.
     With `branch_from` (a snapshot), a new run starts from that snapshot's state. `device`
     (auto, cpu, cuda) is where the update runs. With `ray_address` the rollout workers are
     Ray actors on that cluster (`agents/distributed.py`). `cpus` are the cores the run may use
     (default: this machine's; an ablation's Ray task passes the CPUs it holds): the rollout
-    workers unless `config.workers` says, and the update's threads."""
+    workers unless `config.workers` says, and the update's threads unless `update_threads`
+    says (fewer threads than cores keep the update fast beside other jobs: TRAINING.md)."""
     run_dir = Path(run_dir)
     # Where a run computes is not what it is: not a TrainConfig field, so a run may resume or
     # branch on another device (CPU and CUDA differ in rounding, so only a CPU run is bit-exact).
@@ -168,7 +170,7 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
     envs = make_envs(config.num_envs, workers, config.scene_config(), config.task_config(),
                      ray_address, memory)
     iteration, env_steps, wall_clock = 0, 0, 0.0
-    update_threads = cpus
+    update_threads = update_threads or cpus
     try:
         if saved is not None:
             policy.load_state_dict(saved["policy"])

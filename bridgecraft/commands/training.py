@@ -34,15 +34,19 @@ def train_config(base: dict | None = None, config_file: Path | None = None,
 
 def train(out: Path, config: TrainConfig | None, resume: bool = False,
           branch_from: Path | None = None, max_iterations: int | None = None,
-          progress: bool = True, device: str = "auto", ray: str | None = None) -> dict:
+          progress: bool = True, device: str = "auto", ray: str | None = None,
+          update_threads: int | None = None) -> dict:
     """Train into the run directory `out` (`config` None: resume its saved configuration),
-    the update on `device` (auto: CUDA where there is a device, else the CPU), the rollout
-    workers Ray actors on the cluster `ray` (None: processes here; see
-    `agents.distributed.connect`)."""
+    the update on `device` (auto: CUDA where there is a device, else the CPU) with
+    `update_threads` torch threads (None: every core), the rollout workers Ray actors on the
+    cluster `ray` (None: processes here; see `agents.distributed.connect`)."""
     from bridgecraft.agents.train import train as run_training
 
     if max_iterations is not None and max_iterations < 1:
         raise ValueError(f"--max-iterations must be >= 1, got {max_iterations}")
+    cores = os.cpu_count() or 1
+    if update_threads is not None and not 1 <= update_threads <= cores:
+        raise ValueError(f"--update-threads must be in [1, {cores}], got {update_threads}")
     if ray is not None:  # a missing Ray, a bad address or worker count: refused before a write
         from bridgecraft.agents.distributed import check_actors, connect
 
@@ -53,7 +57,7 @@ def train(out: Path, config: TrainConfig | None, resume: bool = False,
             check_actors(cluster, workers, config.num_envs)
     return run_training(config, out, resume=resume, progress=progress,
                         max_iterations=max_iterations, branch_from=branch_from, device=device,
-                        ray_address=ray)
+                        ray_address=ray, update_threads=update_threads)
 
 
 def branch_base(snapshot: Path) -> dict:
