@@ -19,7 +19,7 @@ from bridgecraft.env.observation import LENGTH_COLUMN, OBJECT_DIM, SIZED_OBJECT_
 from bridgecraft.env.tasks import Case
 
 TINY = dict(num_envs=2, n_steps=4, n_minibatches=1, n_epochs=1, ppg_aux_epochs=1,
-            checkpoint_every=1, workers=0, total_steps=10**9, eval_every=100)
+            checkpoint_every=1, workers=0, total_steps=10**9, eval_every=100, eval_episodes=2)
 MIXED_TASK = {"block_length_choices": list(MIXED_LENGTHS)}
 
 

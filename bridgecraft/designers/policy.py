@@ -8,9 +8,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from bridgecraft.agents.checkpoint import load_policy
-from bridgecraft.agents.policy import BlueprintPolicy, sees_sizes
-from bridgecraft.config import TaskConfig
+from bridgecraft.agents.checkpoint import file_sees_sizes, load_policy
+from bridgecraft.agents.policy import sees_sizes
 from bridgecraft.env import BridgeEnv
 from bridgecraft.shipped import shipped_model_path
 
@@ -33,19 +32,16 @@ class PolicyDesigner:
     def observes_sizes(self) -> bool:
         """Whether the episode's env must show block lengths: the policy's tokens have them
         (a model trained on blocks of several lengths, `bridgecraft.env.sized`)."""
-        return sees_sizes(self._loaded(None))
-
-    def _loaded(self, task) -> BlueprintPolicy:
-        if self.policy is None:
-            task = task if task is not None else TaskConfig()
-            self.policy = load_policy(self.checkpoint, task.y_grid.count, task.z_grid.count,
-                                      task.angle_grid.count)
-        return self.policy
+        return (sees_sizes(self.policy) if self.policy is not None
+                else file_sees_sizes(self.checkpoint))
 
     def start(self, env: BridgeEnv) -> None:
-        policy = self._loaded(env.task)
-        if sees_sizes(policy) != env.observe_sizes:  # run_design makes them agree
-            has = "have" if sees_sizes(policy) else "lack"
+        grids = env.task
+        if self.policy is None:
+            self.policy = load_policy(self.checkpoint, grids.y_grid.count, grids.z_grid.count,
+                                      grids.angle_grid.count)
+        if sees_sizes(self.policy) != env.observe_sizes:  # run_design makes them agree
+            has = "have" if sees_sizes(self.policy) else "lack"
             raise ValueError(f"{self.checkpoint}: its tokens {has} block lengths, the env's "
                              f"do not (observe_sizes={env.observe_sizes})")
         torch.manual_seed(self.seed)
