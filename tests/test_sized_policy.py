@@ -54,6 +54,7 @@ def sized_model(tmp_path_factory):
     return run / "model.pt"
 
 
+@pytest.mark.slow
 def test_a_sized_model_designs_and_evaluates_with_its_tokens(sized_model):
     assert file_sees_sizes(sized_model)
     check_policy_fits(False, sized_model)  # blocks of several lengths: not refused
@@ -68,6 +69,7 @@ def test_a_sized_model_designs_and_evaluates_with_its_tokens(sized_model):
     assert records[0]["lengths"] == (0.08,) * 7 and "success" in records[0]
 
 
+@pytest.mark.slow
 def test_a_paper_model_is_still_refused_for_mixed_blocks(tmp_path):
     run = tmp_path / "paper_run"
     train(TrainConfig(**TINY), run, progress=False, max_iterations=1)
