@@ -1,7 +1,7 @@
 """Build designed bridges with the arm over random widths of the task space.
 
     .venv/bin/python benchmarks/robot_builds.py [--designer oracle|policy] [--as-designed]
-        [--count 20] [--seed 0] [--json FILE]
+        [--count 20] [--seed 0] [--block-sizes SPEC] [--json FILE]
 
 The designer (the oracle, or the shipped policy) designs each width in the design simulator;
 the arm builds the structure the design leaves standing, leaning blocks' holds on corners
@@ -14,6 +14,16 @@ paper widths (0.10, 0.22, 0.32 m). Each build also names the first block that, p
 order onto those before it in the design simulator, does not stay (`first_unsupported_block`):
 such a design needs a temporary support, which the arm does not provide. The summary gives
 the built share of the designs that need none.
+
+`--block-sizes SPEC` (as `bridgecraft build` takes it, `commands/blocks.py`) offers blocks of
+other lengths: `mixed` draws each case's blocks from 0.08, 0.12 and 0.16 m with the case's
+build seed (--seed plus the case's index), so `bridgecraft build --width W --center C
+--block-sizes mixed --seed S` builds the same case. A drawn mix that the oracle has no design
+for counts among the cases without a standing design. The staging camera measures every
+staged block's length before a build; the summary gives the largest and the median error of
+those measurements, and of the lengths of the blocks the arm took against the designed ones.
+No shipped policy designs for blocks of several lengths: `--designer policy` with them is
+refused.
 """
 
 from __future__ import annotations
@@ -24,9 +34,12 @@ import time
 
 import numpy as np
 
+from bridgecraft.commands.blocks import BLOCK_SIZES_HELP, block_spec, scene_for
 from bridgecraft.config import SceneConfig, TaskConfig
+from bridgecraft.design import DesignError
 from bridgecraft.design.structure import first_unsupported_block
 from bridgecraft.designers import choose_design, choose_policy_design, make_designer
+from bridgecraft.designers.models import check_policy_fits
 from bridgecraft.env.tasks import gap_range
 from bridgecraft.robot.build import Builder
 from bridgecraft.shipped import shipped_model_path
@@ -34,20 +47,27 @@ from bridgecraft.shipped import shipped_model_path
 PAPER_WIDTHS = (0.10, 0.22, 0.32)
 
 
-def build(width: float, center: float, seed: int, choose) -> dict:
+def build(width: float, center: float, seed: int, choose, scene: SceneConfig) -> dict:
     start = time.perf_counter()
-    scene = SceneConfig()
-    choice = choose(width, center)
-    designed = choice.outcome
-    if not designed.success:
-        return {"width": width, "center": center, "design_success": False,
-                "choice": choice.to_dict(), "success": None,
+    lengths = None if scene.block_lengths is None else list(scene.lengths)
+    try:
+        choice = choose(width, center, scene)
+    except DesignError as error:  # the oracle has no design with a drawn mix
+        choice = None
+        no_design = str(error)
+    if choice is None or not choice.outcome.success:
+        return {"width": width, "center": center, "block_lengths": lengths,
+                "design_success": False,
+                "choice": None if choice is None else choice.to_dict(),
+                "no_design": None if choice is not None else no_design, "success": None,
                 "planning_times_s": [], "placement_error_max_m": None, "placed": 0,
                 "instructions": 0, "failures": [], "first_unsupported_block": None,
+                "seen_lengths": [], "taken_lengths": [],
                 "wall_s": time.perf_counter() - start}
+    designed = choice.outcome
     structure = choice.structure
     report = Builder(scene, width, center, seed=seed).build(structure)
-    return {"width": width, "center": center, "design_success": True,
+    return {"width": width, "center": center, "block_lengths": lengths, "design_success": True,
             "design_blocks": designed.blocks_used, "choice": choice.to_dict(),
             "success": report.success,
             "blocks_used": report.blocks_used,
@@ -57,6 +77,11 @@ def build(width: float, center: float, seed: int, choose) -> dict:
             "placement_error_max_m": report.placement_error_max_m,
             "failures": [p.status for p in report.placements if not p.status.startswith("placed")],
             "first_unsupported_block": first_unsupported_block(structure, scene, width, center),
+            # (measured, true) of every staged block before the build, from the report
+            "seen_lengths": [[seen.measured_m, seen.true_m] for seen in report.seen_lengths],
+            # (designed, measured) of every block the arm took
+            "taken_lengths": [[p.length_m, p.measured_length_m] for p in report.placements
+                              if p.measured_length_m is not None],
             "wall_s": time.perf_counter() - start}
 
 
@@ -69,29 +94,46 @@ def main() -> None:
     parser.add_argument("--checkpoint", default=str(shipped_model_path()))
     parser.add_argument("--as-designed", action="store_true",
                         help="build the policy's own designs, unchecked (designers/choice.py)")
+    parser.add_argument("--block-sizes", default=None, metavar="SPEC", help=BLOCK_SIZES_HELP)
     args = parser.parse_args()
     if args.as_designed and args.designer != "policy":
         parser.error(f"--as-designed applies to --designer policy only, got {args.designer}")
+    try:
+        spec = block_spec(None, args.block_sizes)
+        if args.designer == "policy":
+            check_policy_fits(spec.unit_blocks, args.checkpoint, hint="use --designer oracle")
+    except ValueError as error:
+        parser.error(str(error))
     if args.designer == "policy":
-        def choose(width, center):
-            return choose_policy_design(width, center, args.checkpoint, args.as_designed)
+        def choose(width, center, scene):
+            # The paper's blocks are the policy's default scene, as in `bridgecraft build`.
+            blocks = {} if scene == SceneConfig() else {"scene": scene}
+            return choose_policy_design(width, center, args.checkpoint, args.as_designed,
+                                        **blocks)
     else:
-        def choose(width, center):
-            return choose_design(width, center, make_designer("oracle"), samples=0)
+        def choose(width, center, scene):
+            return choose_design(width, center, make_designer("oracle"), samples=0,
+                                 scene=scene)
     rng = np.random.default_rng(args.seed)
-    scene, task = SceneConfig(), TaskConfig()
+    task = TaskConfig()
     cases = [(w, 0.0) for w in PAPER_WIDTHS]
-    cases += [(float(rng.uniform(*gap_range(scene, task))),
+    cases += [(float(rng.uniform(*gap_range(SceneConfig(), task))),
                float(rng.uniform(-task.center_shift, task.center_shift)))
               for _ in range(args.count)]
     rows = []
     for i, (width, center) in enumerate(cases):
-        row = build(width, center, seed=args.seed + i, choose=choose)
+        scene = scene_for(spec, seed=args.seed + i)  # `mixed`: drawn with the build's seed
+        row = build(width, center, seed=args.seed + i, choose=choose, scene=scene)
         rows.append(row)
+        if row["choice"] is None:
+            print(f"width {width:.3f} center {center:+.3f}, blocks {row['block_lengths']}: "
+                  f"{row['no_design']}", flush=True)
+            continue
         verdict = ("design does not stand" if not row["design_success"] else
                    "built" if row["success"] else "NOT built")
-        print(f"width {width:.3f} center {center:+.3f}: {row['choice']['designer']}'s design "
-              f"({row['choice']['source']}, {row['choice']['designs_tried']} made): "
+        blocks = "" if row["block_lengths"] is None else f", blocks {row['block_lengths']}"
+        print(f"width {width:.3f} center {center:+.3f}{blocks}: {row['choice']['designer']}'s "
+              f"design ({row['choice']['source']}, {row['choice']['designs_tried']} made): "
               f"{verdict}, {row['placed']}/"
               f"{row['instructions']} placed, max error "
               f"{(row['placement_error_max_m'] or 0) * 1000:.1f} mm, {row['wall_s']:.0f} s "
@@ -100,11 +142,19 @@ def main() -> None:
     random_rows = [r for r in rows[len(PAPER_WIDTHS):] if r["design_success"]]
     without_support = [r for r in random_rows if r["first_unsupported_block"] is None]
     times = [t for r in rows for t in r["planning_times_s"]]
+    seen_errors = [abs(measured - true) for r in rows for measured, true in r["seen_lengths"]]
+    taken_errors = [abs(measured - designed) for r in rows
+                    for designed, measured in r["taken_lengths"]]
     summary = {
         "designer": args.designer,
+        "block_sizes": args.block_sizes,
         "random_widths": args.count,
+        # a drawn mix the oracle has no design with
+        "random_without_design": sum(r["choice"] is None for r in rows[len(PAPER_WIDTHS):]),
         "random_designs_standing": len(random_rows),
-        "random_built_rate": float(np.mean([r["success"] for r in random_rows])),
+        "random_built": sum(bool(r["success"]) for r in random_rows),
+        "random_built_rate": (float(np.mean([r["success"] for r in random_rows]))
+                              if random_rows else None),
         # designs that, in the build's order, need no temporary support
         "random_designs_without_support": len(without_support),
         "random_without_support_built_rate": (
@@ -112,6 +162,13 @@ def main() -> None:
         # where the built designs came from: the policy's own, a sample, the fallback
         "random_sources": _by_source(random_rows),
         "paper_widths_built": {r["width"]: r["success"] for r in rows[:len(PAPER_WIDTHS)]},
+        # the staging camera's length of every staged block before each build, against the
+        # model's (read for this figure only)
+        "blocks_measured": len(seen_errors),
+        "length_error_max_m": max(seen_errors) if seen_errors else None,
+        "length_error_median_m": float(np.median(seen_errors)) if seen_errors else None,
+        # the blocks the arm took: their seen length against the designed block's
+        "taken_length_error_max_m": max(taken_errors) if taken_errors else None,
         "planning_time_median_s": float(np.median(times)),
         "planning_time_p90_s": float(np.percentile(times, 90)),
         "moves_planned": len(times),

@@ -363,8 +363,8 @@ def test_more_unit_blocks_are_the_shipped_policys(capsys):
     (["design", "--width", "0.6", "--blocks", "7"], 2, "must be in (0, 0.48] m"),
     (["design", "--width", "0.71", "--blocks", "12"], 2,
      "must be in (0, 0.70] m (the widest valley the action grid's y range holds)"),
-    (["build", "--width", "0.3", "--block-sizes", "mixed", "--designer", "oracle"], 2,
-     "the arm builds blocks of 0.12 m only"),
+    (["build", "--width", "0.3", "--block-sizes", "mixed", "--designer", "policy"], 2,
+     "no shipped model handles blocks of several lengths yet"),
     (["evaluate", "--block-sizes", "mixed"], 2,
      "no shipped model handles blocks of several lengths yet"),
     (["evaluate", "--block-sizes", "0.16,0.12", "--checkpoint", "models/ppg_shared.pt"], 2,
@@ -405,3 +405,12 @@ def test_evaluate_offers_more_blocks(capsys):
     assert main(["evaluate", "--blocks", "9", "--episodes", "2", "--json"]) == 0
     figures = json.loads(capsys.readouterr().out)
     assert figures["blocks"] == 9 and figures["block_sizes"] is None
+
+
+def test_blocks_that_cannot_span_the_default_gap_still_design_a_narrow_one(capsys):
+    # A new sim's placeholder cliffs are 0.30 m apart only where the blocks span that.
+    scene = SceneConfig(num_blocks=2, block_lengths=(0.16, 0.12))
+    assert scene.max_span() < 0.30
+    assert BridgeSim(scene).gap == pytest.approx(scene.max_span())
+    assert main(["design", "--width", "0.1", "--block-sizes", "0.16,0.12"]) == 0
+    assert "built with 1 blocks" in capsys.readouterr().out

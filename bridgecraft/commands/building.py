@@ -3,6 +3,7 @@ simulated arm."""
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -59,13 +60,20 @@ def choose_for_arm(width: float, center: float, designer: str, checkpoint: Path 
                                               as_designed, seed, **blocks)
 
 
-def check_arm_blocks(scene: SceneConfig) -> None:
-    """The arm builds blocks of the unit length only: its skills and its camera take every
-    block to be l long (perceiving lengths is issue 49, part 6). ValueError otherwise."""
-    if not scene.unit_blocks:
-        raise ValueError(f"the arm builds blocks of {scene.block_length} m only: it does not "
-                         f"perceive block lengths yet; `bridgecraft design` designs for these "
-                         f"blocks")
+def check_arm_blocks(scene: SceneConfig, structure: list[Instruction]) -> None:
+    """The arm takes for each block of `structure` a staged block that its camera sees to be
+    of that block's length (`robot/staged.py`); any length in the valid range is grasped
+    across its 5 cm width. What it cannot take is a block beyond the staging camera's view:
+    ValueError where the blocks it sees have fewer of some length than the structure uses."""
+    from bridgecraft.robot.scene import staged_in_view
+
+    seen = [scene.lengths[block] for block in staged_in_view(scene)]
+    needed = Counter(scene.lengths[block] for block in {i.block for i in structure})
+    for length, count in sorted(needed.items()):
+        if seen.count(length) < count:
+            raise ValueError(f"the design needs {count} block(s) of {length} m and the arm's "
+                             f"staging camera sees {seen.count(length)}: it sees the middle "
+                             f"{len(seen)} of the {scene.num_blocks} blocks offered")
 
 
 def build(width: float, center: float = 0.0, designer: str | None = "policy",
@@ -85,7 +93,6 @@ def build(width: float, center: float = 0.0, designer: str | None = "policy",
     if as_designed and (blueprint is not None or designer != "policy"):
         given = "--blueprint" if blueprint is not None else f"--designer {designer}"
         raise ValueError(f"--as-designed applies to --designer policy only, got {given}")
-    check_arm_blocks(scene)
     # A valley that no designer could bridge is refused for a file's blueprint too: one rule
     # for --center and --width throughout.
     check_valley(width, center, TaskConfig())
@@ -99,6 +106,7 @@ def build(width: float, center: float = 0.0, designer: str | None = "policy",
     else:
         choice = choose_for_arm(width, center, designer, checkpoint, as_designed, seed, scene)
         instructions, structure = choice.outcome.instructions, choice.structure
+    check_arm_blocks(scene, structure)
     builder = Builder(scene, width, center, seed=seed, record=bool(image or video))
     report = builder.build(structure)
     save_build_pictures(report, image, video)

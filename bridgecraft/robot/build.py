@@ -4,13 +4,14 @@ The blueprint is first replayed in the design simulator, which tells for every i
 where the block really went (a teleport into another body is lifted clear there, so the arm
 must put the block down at the lifted height, not push it into the structure) and which
 instructions were reset actions. Then, for each instruction that puts a block into the
-valley, the arm takes a block that its camera sees in the staging row, grasps it top-down
-(`moves`), carries it along a collision-free RRT-Connect path and lowers it to the target
-along the grasp's approach axis, held whichever way the box's symmetries allow (`grasps`). A
-pillar the sideways hand cannot reach is stood up elsewhere first (`pillars`). A deck is
-aimed to touch the decks already in place, and the cracks the bridge camera still sees are
-pushed shut (`cracks`). The built scene is judged with the same ray-cast success test as
-the design simulator (`report`).
+valley, the arm takes a block that its camera sees in the staging row to be as long as the
+designed block (`staged`), grasps it top-down (`moves`), carries it along a collision-free
+RRT-Connect path and lowers it to the target along the grasp's approach axis, held
+whichever way the box's symmetries allow (`grasps`); every skill takes the block to be of
+the designed length. A pillar the sideways hand cannot reach is stood up elsewhere first
+(`pillars`). A deck is aimed to touch the decks already in place, and the cracks the bridge
+camera still sees are pushed shut (`cracks`). The built scene is judged with the same
+ray-cast success test as the design simulator (`report`).
 """
 
 from __future__ import annotations
@@ -29,7 +30,14 @@ from bridgecraft.robot.grasps import design_rotation
 from bridgecraft.robot.moves import Moves
 from bridgecraft.robot.params import BUILD_PARAMS, BuildParams
 from bridgecraft.robot.pillars import PillarPlacer
-from bridgecraft.robot.report import BuildReport, Placement, judge_build, placement_error
+from bridgecraft.robot.report import (
+    BuildReport,
+    Placement,
+    judge_build,
+    placement_error,
+    seen_lengths,
+)
+from bridgecraft.robot.staged import length_margin, seen_length, take_block
 from bridgecraft.sim.replay import replay
 
 
@@ -101,10 +109,15 @@ class Builder:
         self.moves = Moves(self.context)
         self.cracks = Cracks(self.context, self.moves)
         self.pillar_placer = PillarPlacer(self.context, self.moves)
+        # How far a staged block's seen length may be off the designed one's (`staged`).
+        self.length_margin = length_margin(scene.lengths, self.params.length_tolerance)
 
     def build(self, instructions: list[Instruction]) -> BuildReport:
         start = time.perf_counter()
         self.joints = deck_joints(instructions, self.scene, self.params)
+        # The staging row as the camera sees it before anything moves: for the report's
+        # length errors only (each pick looks again).
+        lengths = seen_lengths(self.arm, self.staged_blocks())
         placements = []
         for index, (instruction, z, reset) in enumerate(
                 effective_targets(instructions, self.scene, self.gap, self.center)):
@@ -114,43 +127,45 @@ class Builder:
         with contextlib.suppress(MotionError):
             self.arm.move_to(self.arm.home)
         report = judge_build(self.arm, self.scene, self.gap, self.center, placements,
-                             time.perf_counter() - start)
+                             time.perf_counter() - start, lengths)
         report.final_cracks_closed_m = final_cracks
         return report
 
     def _execute(self, index: int, instruction: Instruction, z: float, reset: bool) -> Placement:
         block, arm = instruction.block, self.arm
+        length = self.scene.length_of(block)  # the designed block's
         if reset:
             status = ("skipped: a reset action on a block in staging is a no-op"
                       if block not in self.physical else
                       "skipped: removing a block from the structure is not supported")
-            return Placement(index, block, status)
+            return Placement(index, block, status, length_m=length)
         if block in self.physical:
             return Placement(index, block, "skipped: moving a block that is already in the "
-                                           "structure is not supported")
+                                           "structure is not supported", length_m=length)
         target = np.array([0.0, instruction.y, z])
         target_rotation = design_rotation(instruction.angle)
-        placement = Placement(index, block, "placed", target.tolist())
+        placement = Placement(index, block, "placed", target.tolist(), length_m=length)
         planned_before = len(arm.log.planning_times)
         try:
             # Home first: out of the cameras' view, and every pick starts from the same
             # configuration (IK seeded there finds the same arm posture each time).
             self._go_home()
-            target = self.abutted_target(target, instruction.angle)
+            target = self.abutted_target(target, instruction.angle, length)
             placement.target = target.tolist()
+            # Of the staged blocks seen to be as long as the designed one, the one nearest
+            # to the arm's current grasp position: short moves.
             staged = self.staged_blocks()
-            if not staged:
-                raise MotionError("the camera sees no block in the staging row")
-            # The staged block nearest to the arm's current grasp position: short moves.
             here, _ = arm.grasp_pose()
-            estimate = min(staged, key=lambda e: np.linalg.norm(e.center - here))
+            estimate = take_block(staged, length, self.length_margin, here)
+            placement.measured_length_m = seen_length(estimate)
             physical = self.moves.identify(estimate)
-            self.pick(estimate, physical)
+            self.context.lengths[physical] = length
+            self.pick(estimate, physical, length)
             self.place_block(target, target_rotation, instruction.angle)
             if instruction.kind == "pillar":
                 self.pillars.append(float(target[1]))
             try:
-                placement.crack_closed_m = self.close_crack(target, instruction.angle)
+                placement.crack_closed_m = self.close_crack(target, instruction.angle, length)
             except MotionError as error:
                 placement.status = f"placed (crack not closed: {error})"
             self.physical[block] = physical

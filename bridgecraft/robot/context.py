@@ -23,6 +23,9 @@ class BuildContext:
     camera: DepthCamera  # sees the staging row
     bridge_camera: DepthCamera  # sees the structure in the valley
     physical: dict[int, int] = field(default_factory=dict)  # blueprint block id -> physical block
+    # physical block -> its length as the build knows it: the designed block's, which the
+    # staging camera saw it to be when it was taken (`staged.take_block`)
+    lengths: dict[int, float] = field(default_factory=dict)
     pillars: list[float] = field(default_factory=list)  # y of the pillars stood up so far
     occupied_spots: list[np.ndarray] = field(default_factory=list)  # cliff tops a block is on
     # The blueprint's joints between decks (`cracks.deck_joints`), set by the build; None:
@@ -36,6 +39,13 @@ class BuildContext:
         arm = Arm(scene, gap, center, seed=seed, record=record)
         return cls(scene, gap, center, params, arm, DepthCamera(arm.model),
                    DepthCamera(arm.model, camera="bridge", size=params.bridge_camera_size))
+
+    def length_of(self, physical: int) -> float:
+        """The length of physical block `physical`, one the build has taken from staging."""
+        if physical not in self.lengths:
+            raise KeyError(f"block {physical} was not taken from the staging row: its length "
+                           f"is not known to the build")
+        return self.lengths[physical]
 
     @property
     def staging_region(self) -> tuple[np.ndarray, np.ndarray]:

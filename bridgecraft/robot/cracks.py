@@ -28,13 +28,20 @@ Intervals = list[tuple[float, float]]  # stretches of y where a deck top is seen
 def deck_joints(instructions: list[Instruction], scene: SceneConfig,
                 params: BuildParams = BUILD_PARAMS) -> list[np.ndarray]:
     """(y, z) where the ends of two lying decks of the blueprint (each block where its last
-    instruction puts it) meet at the same height, `crack_limit` apart or less."""
+    instruction puts it, each of its own length) meet at the same height, `crack_limit`
+    apart or less."""
     last = {instruction.block: instruction for instruction in instructions}
     decks = [i for i in last.values() if i.kind == "deck"]
-    half, limit = scene.block_length / 2, params.crack_limit
-    return [np.array([(left.y + right.y) / 2, left.z]) for left in decks for right in decks
+    limit = params.crack_limit
+
+    def ends(deck: Instruction) -> tuple[float, float]:
+        half = scene.length_of(deck.block) / 2
+        return deck.y - half, deck.y + half
+
+    return [np.array([(ends(left)[1] + ends(right)[0]) / 2, left.z])
+            for left in decks for right in decks
             if abs(left.z - right.z) < scene.block_thickness / 2
-            and -limit <= (right.y - half) - (left.y + half) <= limit
+            and -limit <= ends(right)[0] - ends(left)[1] <= limit
             and left.y < right.y]
 
 
@@ -46,10 +53,11 @@ class Cracks:
     # ------------------------------------------------------------------ seeing decks
     def deck_intervals(self, gap_tolerance: float) -> Intervals:
         """The stretches of y where the bridge camera sees a top face at the deck height,
-        those at least `deck_seen_fraction` of a block long: a leaning block's top crosses
-        that height over a centimetre or two, and it is no deck to close a joint with."""
+        those at least `deck_seen_fraction` of the shortest block on offer long: a leaning
+        block's top crosses that height over a centimetre or two, and it is no deck to close
+        a joint with."""
         deck_top = self.scene.cliff_height + self.scene.block_thickness
-        shortest = self.params.deck_seen_fraction * self.scene.block_length
+        shortest = self.params.deck_seen_fraction * min(self.scene.lengths)
         return [(start, end) for start, end in self.top_intervals(deck_top, gap_tolerance)
                 if end - start >= shortest]
 
@@ -70,15 +78,21 @@ class Cracks:
             abs(joint[1] - z) < self.scene.block_thickness / 2
             and abs(joint[0] - y) < self.params.abut_range for joint in joints)
 
+    def _half(self, length: float | None) -> float:
+        """Half a deck's length; None: the unit length l."""
+        return (self.scene.block_length if length is None else length) / 2
+
     # ------------------------------------------------------------------ one new deck
-    def abutted_target(self, target: np.ndarray, angle: float) -> np.ndarray:
-        """Shift a flat deck's target along y so that its ends touch the decks already in
-        place next to them (seen by the bridge camera)."""
+    def abutted_target(self, target: np.ndarray, angle: float,
+                       length: float | None = None) -> np.ndarray:
+        """Shift a flat deck's target along y so that its ends (the deck `length` long; None:
+        the unit length l) touch the decks already in place next to them (seen by the
+        bridge camera)."""
         if kind_of(angle) != "deck":
             return target
         reach, clearance = self.params.abut_range, self.params.abut_clearance
         intervals = self.deck_intervals(self.params.deck_gap_tolerance)
-        half = self.scene.block_length / 2
+        half = self._half(length)
         left_end, right_end = target[1] - half, target[1] + half
         shift_left = [end + clearance - left_end for _, end in intervals
                       if abs(end - left_end) < reach
@@ -93,8 +107,10 @@ class Cracks:
         shifted[1] += float(np.mean(shifts)) if shift_left and shift_right else shifts[0]
         return shifted
 
-    def close_crack(self, target: np.ndarray, angle: float) -> float:
-        """After a flat deck is placed: if the bridge camera sees a crack wider than
+    def close_crack(self, target: np.ndarray, angle: float,
+                    length: float | None = None) -> float:
+        """After a flat deck `length` long (None: the unit length l) is placed: if the bridge
+        camera sees a crack wider than
         `crack_limit` between it and a deck it should touch, push the deck shut from its far
         end (`push`) where that end is free, else grasp it again where it lies and slide it
         shut; once. Returns the distance closed (0 if there was no crack).
@@ -107,14 +123,15 @@ class Cracks:
             return 0.0
         self.moves.go_home()  # out of the bridge camera's view
         intervals = self.deck_intervals(self.params.crack_gap_tolerance)
-        crack = self.crack_next_to(target[1], intervals)
+        crack = self.crack_next_to(target[1], intervals, length)
         if crack is None:
             return 0.0
         shift, deck_center = crack
-        near_end = deck_center + np.sign(shift) * self.scene.block_length / 2
+        half = self._half(length)
+        near_end = deck_center + np.sign(shift) * half
         if not self.designed_joint(near_end, target[2]):
             return 0.0
-        far_end = deck_center + np.sign(shift) * -self.scene.block_length / 2
+        far_end = deck_center + np.sign(shift) * -half
         pushed = False
         if self.far_end_is_free(far_end, -np.sign(shift), intervals):
             with contextlib.suppress(MotionError):
@@ -125,12 +142,14 @@ class Cracks:
                              self.params.slide_lift)
         return abs(shift)
 
-    def crack_next_to(self, y: float, intervals: Intervals) -> tuple[float, float] | None:
+    def crack_next_to(self, y: float, intervals: Intervals,
+                      length: float | None = None) -> tuple[float, float] | None:
         """(shift that closes it, the deck's seen centre) for a crack wider than
-        `crack_limit` between the deck around `y` and a neighbour within `abut_range`, both
-        among the seen deck `intervals`, else None."""
+        `crack_limit` between the deck `length` long (None: the unit length l) around `y`
+        and a neighbour within `abut_range`, both among the seen deck `intervals`, else
+        None."""
         reach, clearance = self.params.abut_range, self.params.abut_clearance
-        half = self.scene.block_length / 2
+        half = self._half(length)
         own = [iv for iv in intervals if iv[0] - half / 2 <= y <= iv[1] + half / 2]
         if not own:
             return None

@@ -35,8 +35,9 @@ class Moves:
         return int(np.argmin(np.linalg.norm(self.arm.block_centres() - estimate.center, axis=1)))
 
     # ------------------------------------------------------------------ pick
-    def pick(self, estimate: BlockEstimate, physical: int) -> None:
-        """Grasp the staged block top-down at its centre across its narrow faces and lift it."""
+    def pick(self, estimate: BlockEstimate, physical: int, length: float) -> None:
+        """Grasp the staged block top-down at its centre across its narrow faces and lift it;
+        `length` is the block's, as the build knows it."""
         arm, approach, lift = self.arm, self.params.approach_distance, self.params.lift_height
         last_error = None
         for rotation in top_down_across(estimate.axis):
@@ -56,25 +57,28 @@ class Moves:
             block_rotation = np.stack([estimate.axis, np.cross([0, 0, 1.0], estimate.axis),
                                        [0, 0, 1.0]], axis=1)
             in_hand = self._seen_depth_in_hand(
-                hand_rotation.T @ (estimate.center - hand_position), estimate.axis)
+                hand_rotation.T @ (estimate.center - hand_position), estimate.axis, length)
             in_hand[0] = 0.0
             arm.hold(physical, in_hand, squared_in_hand(hand_rotation.T @ block_rotation))
             return
         raise MotionError(f"cannot grasp the block at {np.round(estimate.center, 3).tolist()}: "
                           f"{last_error}")
 
-    def _seen_depth_in_hand(self, in_hand: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    def _seen_depth_in_hand(self, in_hand: np.ndarray, axis: np.ndarray,
+                            length: float) -> np.ndarray:
         """The block's offset in the hand lifted from the staging table, its depth in the
         fingers (grasp z, vertical) corrected by the height of its top face that the
         staging camera sees beyond the fingers. Closing the hand moves the block along the
         approach axis by millimetres; placed sideways as a pillar, that depth would become
-        an error in x, where the fingers that later grasp the deck on it catch it."""
+        an error in x, where the fingers that later grasp the deck on it catch it. A block
+        no longer than twice `held_end_from` shows no top beyond the fingers and is left as
+        it is."""
         params = self.params
         hand_position, hand_rotation = self.arm.grasp_pose()
         center = hand_position + hand_rotation @ in_hand
         thickness = self.scene.block_thickness
         top = held_top_height(self.context.camera, self.arm.data, center[:2], axis,
-                              self.scene.block_length, self.scene.block_depth,
+                              length, self.scene.block_depth,
                               center[2] + thickness / 2, params.held_top_band,
                               params.held_end_from, params.held_min_points)
         if top is None:
@@ -89,7 +93,7 @@ class Moves:
         arm = self.arm
         hand_position, hand_rotation = arm.grasp_pose()
         center = hand_position + hand_rotation @ arm.held.offset_position
-        half = self.scene.block_length / 2
+        half = self.context.length_of(arm.held_block) / 2
         seen = top_face(self.context.bridge_camera, arm.data, center[2] + half,
                         self.params.held_top_band, center[:2],
                         radius=self.scene.block_thickness)

@@ -26,6 +26,9 @@ class BuildParams:
     set_down_hover: float = 0.001  # m above the resting pose before the press
     settle_after_place: float = 0.6  # s waited after letting go
     home_tolerance: float = 0.01  # rad from the home pose that counts as home
+    # m: the most a staged block's seen length may be off the designed block's to be taken for
+    # it; half the smallest difference where the lengths on offer are nearer (`length_margin`)
+    length_tolerance: float = 0.01
     # ---------------------------------------------------------------- decks and cracks
     abut_range: float = 0.012  # m: a seen deck end this near a new deck's end is its neighbour
     abut_clearance: float = 0.0005  # m left between abutting decks

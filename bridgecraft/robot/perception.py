@@ -4,9 +4,14 @@ A fixed camera looks straight down on the staging row. Its depth image is back-p
 the camera's intrinsics (from its vertical field of view) into world points. Block points are
 those standing above the table (and below the top of a lying block, which drops anything of
 the arm that is in view); connected regions of such pixels are the blocks. PCA of a region's
-top-face points gives the block's long axis, the extents along the principal axes give the
-oriented bounding box and its centre; the centre's height is half the measured top height,
-since a staged block lies on the table. Nothing is read from the simulator's ground truth.
+points gives the block's long axis, the extents along the principal axes give the oriented
+bounding box and its centre; the centre's height is half the measured top height, since a
+staged block lies on the table. The block's length and width are the extents of its top face
+alone, along that face's own principal axes: with the sides seen obliquely at a turned
+block's rim, a 6 cm block measured up to 7 mm long, more than the 5 mm that tells two
+lengths 1 cm apart; its top face alone gives every length in [0.06, 0.30] m within 3 mm
+(blocks turned by up to 23 degrees and shifted by up to 2 cm). Nothing is read from the
+simulator's ground truth.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ MIN_HEIGHT = 0.005  # m above the table: below this a point is table
 MAX_HEIGHT = 0.08  # m: above this it is not a lying block (the arm, say)
 MIN_PIXELS = 150  # smaller regions are noise or slivers
 EDGE_MARGIN = 0.3  # fraction of a region's extent ignored at its rim when fitting the top face
+TOP_FACE_BAND = 0.003  # m around the top face's height where points are on that face
 
 
 @dataclass(frozen=True)
@@ -102,9 +108,19 @@ def fit_box(points: np.ndarray) -> BlockEstimate:
     inner = np.all(np.abs(projected - (low + high) / 2) < (high - low) / 2 * (1 - EDGE_MARGIN),
                    axis=1)
     top = float(np.median(points[inner if inner.any() else slice(None), 2]))
+    on_top = np.abs(points[:, 2] - top) < TOP_FACE_BAND
     return BlockEstimate(center=np.array([middle[0], middle[1], top / 2]),
                          axis=np.array([long_axis[0], long_axis[1], 0.0]),
-                         extents=high - low, pixels=len(points))
+                         extents=face_extents(planar[on_top] if on_top.sum() > 2 else planar),
+                         pixels=len(points))
+
+
+def face_extents(planar: np.ndarray) -> np.ndarray:
+    """(length, width) of a face's (x, y) points along its own principal axes."""
+    centred = planar - planar.mean(axis=0)
+    _, _, axes = np.linalg.svd(centred, full_matrices=False)
+    projected = centred @ axes.T
+    return projected.max(axis=0) - projected.min(axis=0)
 
 
 def detect_blocks(camera: DepthCamera, data: mujoco.MjData,

@@ -56,7 +56,7 @@ class PillarPlacer:
         """Slide the pillar `block` stood up at `stand_in` to `target`, gripped top-down
         `upright_grip_below_top` below its top, seeing where it stands before each slide."""
         params = self.params
-        top = target[2] + self.scene.block_length / 2
+        top = target[2] + self.context.length_of(block) / 2
         seen_near = stand_in[:2]
         for attempt in range(params.slide_attempts):
             self.moves.go_home()  # out of the bridge camera's view
@@ -116,9 +116,10 @@ class PillarPlacer:
         go near the gap. Not slid afterwards: gripped at its top in a narrow gap, an upright
         block swings."""
         arm, block, params = self.arm, self.arm.held_block, self.params
+        length = self.context.length_of(block)
         occupied = self.context.occupied_spots
         errors = []
-        for spot in self.cliff_top_spots(target):
+        for spot in self.cliff_top_spots(target, length):
             try:
                 self.moves.place(spot, target_rotation)
                 break
@@ -128,7 +129,7 @@ class PillarPlacer:
             raise MotionError(f"cannot stand it up on either cliff: {'; '.join(errors)}")
         occupied.append(spot)  # until it is lifted off again
         self.moves.go_home()  # out of the camera's view
-        top = spot[2] + self.scene.block_length / 2
+        top = spot[2] + length / 2
         seen = top_face_center(self.context.bridge_camera, arm.data, top, params.top_band,
                                spot[:2], radius=self.scene.block_thickness)
         if seen is None:
@@ -156,11 +157,13 @@ class PillarPlacer:
                 occupied.append(spot)
             raise
 
-    def cliff_top_spots(self, target: np.ndarray) -> list[np.ndarray]:
-        """Upright block centres on the cliff tops (`cliff_spot_inset` in from the edge,
-        `cliff_spot_x` towards the arm), the cliff nearer to `target` first, leaving out
-        spots a block was left on."""
-        z = self.scene.cliff_height + self.scene.block_length / 2
+    def cliff_top_spots(self, target: np.ndarray,
+                        length: float | None = None) -> list[np.ndarray]:
+        """Upright centres of a block `length` long (None: the unit length l) on the cliff
+        tops (`cliff_spot_inset` in from the edge, `cliff_spot_x` towards the arm), the
+        cliff nearer to `target` first, leaving out spots a block was left on."""
+        length = self.scene.block_length if length is None else length
+        z = self.scene.cliff_height + length / 2
         offset = self.context.gap / 2 + self.params.cliff_spot_inset
         center = self.context.center
         ys = [center - offset, center + offset]

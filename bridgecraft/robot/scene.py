@@ -3,10 +3,11 @@ Kinova Jaco arm with its three-finger hand (the MJCF that dm_control ships), und
 
 Layout (metres): the bridge is built in the plane x = 0 between the cliffs, exactly as in
 the design simulator. The blocks start lying on the table in a staging row in front of the
-cliffs (x = STAGING_X), long side along x. The arm stands on the table behind the staging
-row (x = ARM_BASE_X), facing the cliffs. Its six joints and three fingers are driven by
-position actuators; the arm's links are gravity-compensated, as the real arm's controller
-does. Blocks have free joints: nothing here is planar or teleported.
+cliffs (x = STAGING_X), long side along x, each of its own length (`SceneConfig.lengths`):
+lying along x, the row's spacing in y does not depend on the lengths. The arm stands on the
+table behind the staging row (x = ARM_BASE_X), facing the cliffs. Its six joints and three
+fingers are driven by position actuators; the arm's links are gravity-compensated, as the
+real arm's controller does. Blocks have free joints: nothing here is planar or teleported.
 """
 
 from __future__ import annotations
@@ -23,6 +24,9 @@ from bridgecraft.sim.scene import BLOCK_COLORS, CLIFF_DEPTH, cliff_centers, look
 ARM_BASE_X = 0.62
 STAGING_X = 0.32
 STAGING_SPACING_Y = 0.15
+# m in x beyond a staged block's end still looked at for it (a block knocked off its spot):
+# with the paper's 0.12 m blocks, the region reaches one block length either side of the row.
+STAGING_SLACK = 0.06
 ROBOT_TIMESTEP = 0.002  # grasping needs finer steps than the design simulator
 NOSLIP_ITERATIONS = 10  # MuJoCo's post-solver that removes the soft contacts' creep in a grasp
 ARM_KP, ARM_DAMPING, ARM_FORCE = 300.0, 30.0, 40.0  # position actuators on the 6 arm joints
@@ -81,7 +85,8 @@ class RobotIds:
 def staging_region(config: SceneConfig) -> tuple[np.ndarray, np.ndarray]:
     """(x, y) corners of the table area where staged blocks are looked for."""
     half_y = (config.num_blocks / 2 + 0.5) * STAGING_SPACING_Y
-    margin = config.block_length
+    # Up to 0.30 m blocks (0.17-0.47 m in x) this stays clear of the cliffs (|x| < 0.10).
+    margin = max(config.lengths) / 2 + STAGING_SLACK
     return (np.array([STAGING_X - margin, -half_y]), np.array([STAGING_X + margin, half_y]))
 
 
@@ -91,6 +96,21 @@ def staging_positions(config: SceneConfig) -> np.ndarray:
     ys = (np.arange(count) - (count - 1) / 2) * STAGING_SPACING_Y
     return np.stack([np.full(count, STAGING_X), ys,
                      np.full(count, config.block_thickness / 2)], axis=1)
+
+
+def staged_in_view(config: SceneConfig) -> list[int]:
+    """The blocks whose staging spot the perception camera sees whole: their top faces lie
+    inside its image. A row of more than 8 of the paper's blocks reaches beyond it."""
+    focal = PERCEPTION_SIZE[0] / (2 * np.tan(np.radians(PERCEPTION_FOVY) / 2))  # pixels
+    distance = PERCEPTION_CAMERA_POS[2] - config.block_thickness  # down to the top faces
+    # The image's rows run along world x, its columns along world y (the camera's xyaxes).
+    half_x = PERCEPTION_SIZE[0] / 2 / focal * distance
+    half_y = PERCEPTION_SIZE[1] / 2 / focal * distance
+    camera_x, camera_y, _ = PERCEPTION_CAMERA_POS
+    return [block for block, ((x, y, _), length)
+            in enumerate(zip(staging_positions(config), config.lengths))
+            if abs(x - camera_x) + length / 2 <= half_x
+            and abs(y - camera_y) + config.block_thickness / 2 <= half_y]
 
 
 def _rgba(block: int) -> str:
@@ -104,13 +124,14 @@ def _world_xml(config: SceneConfig, gap: float, center: float) -> str:
         f'<geom name="{name}" type="box" size="{cliff_half[0]} {cliff_half[1]} '
         f'{cliff_half[2]}" pos="0 {y} {cliff_half[2]}" rgba="0.92 0.92 0.9 1" {friction}/>'
         for name, y in zip(("cliff_left", "cliff_right"), cliff_centers(config, gap, center)))
-    half = (config.block_length / 2, config.block_thickness / 2, config.block_thickness / 2)
+    half_side = config.block_thickness / 2
     blocks = "".join(
         f'<body name="block{i}" pos="{x} {y} {z}"><freejoint name="block{i}"/>'
-        f'<geom name="block{i}" type="box" size="{half[0]} {half[1]} {half[2]}" '
+        f'<geom name="block{i}" type="box" size="{length / 2} {half_side} {half_side}" '
         f'density="{config.density}" rgba="{_rgba(i)}" '
         f'{friction}/></body>'
-        for i, (x, y, z) in enumerate(staging_positions(config)))
+        for i, ((x, y, z), length) in enumerate(zip(staging_positions(config),
+                                                     config.lengths)))
     cam_x, cam_y, cam_z = PERCEPTION_CAMERA_POS
     return f"""
 <mujoco model="bridgecraft_robot">

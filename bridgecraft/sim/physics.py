@@ -29,6 +29,7 @@ from bridgecraft.sim import scene as scene_lib
 from bridgecraft.sim.skyline import Skyline, total_variation
 
 MAX_RESET_ROUNDS = 4  # settle -> reset-rule rounds; each round can only remove blocks
+DEFAULT_GAP = 0.30  # m: a new sim's cliffs where no gap is given
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ class BridgeSim:
     (`SceneConfig.friction_noise`, off by default).
     """
 
-    def __init__(self, scene: SceneConfig | None = None, gap: float = 0.30,
+    def __init__(self, scene: SceneConfig | None = None, gap: float | None = None,
                  center: float = 0.0, seed: int = 0):
         self.config = scene if scene is not None else SceneConfig()
         self.model, self.ids = scene_lib.build_model(self.config)
@@ -68,7 +69,10 @@ class BridgeSim:
                          for block in range(self.config.num_blocks)]
         self._lin_idx, self._ang_idx = self._velocity_indices()
         self._dof_starts = self.ids.dof_adr.tolist()
-        self.reset(gap, center, seed)
+        # Without a gap, 0.30 m, or the widest these blocks span where that is less: a sim
+        # made before its first case (an env's, a replay's) must not refuse its blocks.
+        self.reset(min(DEFAULT_GAP, self.config.max_span()) if gap is None else gap, center,
+                   seed)
 
     # ------------------------------------------------------------------ episode
     def reset(self, gap: float | None = None, center: float | None = None,
