@@ -23,7 +23,7 @@ for counts among the cases without a standing design. The staging camera measure
 staged block's length before a build; the summary gives the largest and the median error of
 those measurements, and of the lengths of the blocks the arm took against the designed ones.
 No shipped policy designs for blocks of several lengths: `--designer policy` with them is
-refused.
+refused unless `--checkpoint` is a model whose tokens carry lengths.
 """
 
 from __future__ import annotations

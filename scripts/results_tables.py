@@ -15,6 +15,7 @@ touched, so running it twice changes nothing. Sources:
 - training/**/progress.csv, config.json, branched_from.json: the training runs and trials
 - docs/robot_builds*.json: `benchmarks/robot_builds.py`
 - docs/placement_tolerance.json: `benchmarks/placement_tolerance.py`
+- training/design_quality/*/progress.csv: issue 47's ablation rows (periodic val evaluations)
 """
 
 from __future__ import annotations
@@ -400,6 +401,53 @@ def table_search() -> str:
                           "design s (median)", "design s (max)"], rows)
 
 
+QUALITY_RUNS = "training/design_quality"
+QUALITY_PRESET = "configs/design_quality.json"
+QUALITY_STEP = 25  # iterations between the rows compared at equal steps (the snapshots')
+
+
+def quality_change(config: dict) -> str:
+    """What a design-quality run changes from the preset, in words ("the preset": nothing):
+    every training field it sets otherwise than the preset does (its defaults included), the
+    step budget and the bookkeeping aside."""
+    from bridgecraft.agents.train_config import TrainConfig
+
+    preset = TrainConfig.from_dict(json.loads((ROOT / QUALITY_PRESET).read_text())).to_dict()
+    run = TrainConfig.from_dict(config).to_dict()
+    changed = [key for key in sorted(run) if key not in TRIAL_BOOKKEEPING
+               and run[key] != preset[key]]
+    return ", ".join(f"{key} {json.dumps(run[key])}" for key in changed) or "the preset"
+
+
+def table_quality_rows() -> str:
+    """Issue 47's ablation rows: every design-quality run's periodic evaluation (val hard
+    cases) every QUALITY_STEP iterations and at its latest, with training success and p."""
+    rows = []
+    for run_dir in sorted(path.parent for path in (ROOT / QUALITY_RUNS).glob("*/progress.csv")):
+        config = json.loads((run_dir / "config.json").read_text())
+        with (run_dir / "progress.csv").open() as handle:
+            progress = list(csv.DictReader(handle))
+        evaluated = [r for r in progress if r.get("eval_hard_success")]
+        shown = [r for r in evaluated if int(r["iteration"]) % QUALITY_STEP == 0]
+        if evaluated and evaluated[-1] not in shown:
+            shown.append(evaluated[-1])
+        for row in shown:
+            recent = [float(r["episode_success"])
+                      for r in progress[max(0, int(row["iteration"]) - 5):int(row["iteration"])]]
+            rows.append([run_dir.name, quality_change(config), row["iteration"],
+                         sci(float(row["env_steps"])), rate(float(row["eval_hard_success"])),
+                         rate(float(row["eval_flat_success_rate"]))
+                         if row.get("eval_flat_success_rate") else "–",
+                         pct(float(row["eval_minimal_material_rate"])
+                             if row["eval_minimal_material_rate"] else None),
+                         rate(float(row["eval_robust_rate"])) if row.get("eval_robust_rate")
+                         else "–",
+                         rate(sum(recent) / len(recent)), f"{float(row['hard_case_prob']):.2f}"])
+    return rows_to_table(["run", "changed from the preset", "iteration", "env steps",
+                          "success, val hard", "flat success", "minimal material (solved)",
+                          "robust", "training success (5 it.)", "p"], rows)
+
+
 def table_headline() -> str:
     ev = shipped()["evaluation"]
     extra = load("docs/results/policy.json")
@@ -472,6 +520,7 @@ TABLES = {
     "placement-check": table_placement_check,
     "design-quality": table_design_quality,
     "search": table_search,
+    "quality-rows": table_quality_rows,
 }
 
 

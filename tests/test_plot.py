@@ -48,3 +48,11 @@ def test_unknown_figure_set_is_refused(tmp_path):
     run = fake_run(tmp_path / "run", {}, [])
     with pytest.raises(ValueError, match="figures must be one of .*'quality'"):
         plot_runs([run], tmp_path / "x.png", figures="quality")
+
+
+def test_a_task_field_at_its_default_or_a_length_draw_labels_as_expected(tmp_path):
+    explicit = run_label(fake_run(tmp_path / "a", {"task": {"c_mat": 0.1}}, []))
+    assert explicit == run_label(fake_run(tmp_path / "b", {}, []))  # 0.1 is the paper's
+    sized = run_label(fake_run(tmp_path / "c", {"task": {"block_length_choices":
+                                                         [0.08, 0.12, 0.16]}}, []))
+    assert sized.endswith("block_length_choices=[0.08,0.12,0.16]")

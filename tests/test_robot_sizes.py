@@ -72,7 +72,7 @@ def _estimate(y: float, length: float) -> BlockEstimate:
 def test_the_builder_takes_the_nearest_staged_block_of_the_designed_length():
     assert length_margin((0.08, 0.12, 0.16, 0.12), 0.01) == pytest.approx(0.01)
     assert length_margin((0.12, 0.13), 0.01) == pytest.approx(0.005)
-    assert length_margin((0.12,) * 7, 0.01) == pytest.approx(0.01)
+    assert length_margin((0.12,) * 7, 0.01) == float("inf")  # one length: any block fits
     staged = [_estimate(0.0, 0.1192), _estimate(-0.15, 0.1577), _estimate(0.30, 0.1601),
               _estimate(0.15, 0.0779)]
     hand = np.array([0.55, 0.0, 0.45])
@@ -119,7 +119,7 @@ def test_the_oracles_design_of_three_lengths_stands():
         assert abs(placement.measured_length_m - placement.length_m) < LENGTH_ERROR
 
 
-def test_any_valid_length_is_built_where_the_camera_sees_enough_blocks():
+def test_a_design_needing_blocks_beyond_the_cameras_view_is_refused():
     mixed = SceneConfig().with_lengths((0.06, 0.30, 0.08, 0.12, 0.16, 0.12, 0.12))
     check_arm_blocks(mixed, [Instruction(0, 0.0, 0.145, 0.0), Instruction(1, 0.1, 0.145, 0.0)])
     # Twelve blocks: the camera sees the middle eight of the staging row; a design that uses

@@ -12,9 +12,9 @@ from bridgecraft.agents.rollout import ParallelEnvs
 from bridgecraft.agents.train import make_policy, train
 from bridgecraft.agents.train_config import TrainConfig
 from bridgecraft.config import MIXED_LENGTHS, SceneConfig, TaskConfig
-from bridgecraft.designers import make_designer
 from bridgecraft.designers.episode import run_design
 from bridgecraft.designers.models import check_policy_fits
+from bridgecraft.designers.policy import PolicyDesigner
 from bridgecraft.env.observation import LENGTH_COLUMN, OBJECT_DIM, SIZED_OBJECT_DIM
 from bridgecraft.env.tasks import Case
 
@@ -26,6 +26,8 @@ MIXED_TASK = {"block_length_choices": list(MIXED_LENGTHS)}
 def test_a_task_drawing_lengths_trains_a_policy_with_sized_tokens():
     sized = make_policy(TrainConfig(task=MIXED_TASK))
     assert sized.config.object_dim == SIZED_OBJECT_DIM and sees_sizes(sized)
+    fixed = make_policy(TrainConfig(scene={"block_lengths": [0.08, 0.16] + [0.12] * 5}))
+    assert sees_sizes(fixed)  # fixed lengths other than l: the tokens show them too
     paper = make_policy(TrainConfig())
     assert paper.config.object_dim == OBJECT_DIM and not sees_sizes(paper)
     envs = ParallelEnvs(2, 0, SceneConfig(), TrainConfig(task=MIXED_TASK).task_config())
@@ -58,15 +60,28 @@ def sized_model(tmp_path_factory):
 def test_a_sized_model_designs_and_evaluates_with_its_tokens(sized_model):
     assert file_sees_sizes(sized_model)
     check_policy_fits(False, sized_model)  # blocks of several lengths: not refused
-    designer = make_designer("policy", checkpoint=sized_model)
-    mixed = SceneConfig().with_lengths((0.08, 0.16, 0.12, 0.12, 0.08, 0.16, 0.12))
-    outcome = run_design(0.2, designer, scene=mixed)
-    assert len(outcome.instructions) == TaskConfig().horizon
+    lengths = (0.08, 0.16, 0.12, 0.12, 0.08, 0.16, 0.12)
+    seen = []
+
+    class Watching(PolicyDesigner):
+        """The policy designer, keeping what the policy was shown."""
+
+        def act(self, observation):
+            seen.append(observation)
+            return super().act(observation)
+
+    designer = Watching(checkpoint=sized_model)
+    run_design(0.2, designer, scene=SceneConfig().with_lengths(lengths))
+    assert seen[0].shape == (9, SIZED_OBJECT_DIM)
+    np.testing.assert_allclose(seen[0][:7, LENGTH_COLUMN], lengths, rtol=1e-6)
     # The paper's blocks too: the env shows each block's 0.12 m.
-    assert len(run_design(0.2, designer).instructions) == TaskConfig().horizon
+    seen.clear()
+    run_design(0.2, designer)
+    np.testing.assert_allclose(seen[0][:7, LENGTH_COLUMN], 0.12, rtol=1e-6)
+    # The evaluation's envs show the case's lengths: a wrong width would fail in the policy.
     policy = load_policy(sized_model)
     records = run_episodes(policy, [Case(0.3, 0.0, (0.08,) * 7)], SceneConfig(), TaskConfig())
-    assert records[0]["lengths"] == (0.08,) * 7 and "success" in records[0]
+    assert len(records[0]["instructions"]) == TaskConfig().horizon
 
 
 @pytest.mark.slow

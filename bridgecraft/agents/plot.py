@@ -14,9 +14,12 @@ from __future__ import annotations
 import csv
 import json
 from collections import defaultdict
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+
+from bridgecraft.config import TaskConfig
 
 # column, title, smoothed, a rate in [0, 1]
 CURVES = (("eval_hard_success", "success on the 100 hard cases (deterministic)", False, True),
@@ -46,13 +49,23 @@ def run_label(run_dir: Path) -> str:
         label += " w/o CL"
     if config.get("length_scale", 1.0) != 1.0:
         label += f" lengths x{config['length_scale']:g}"
-    reward = {k: v for k, v in sorted(config.get("task", {}).items())
-              if k.startswith("c_") or k == "block_budget_prob"}
-    if reward:
-        label += " " + " ".join(f"{k}={v:g}" for k, v in reward.items())
+    defaults = asdict(TaskConfig())
+    task = {k: v for k, v in sorted(config.get("task", {}).items())
+            if k not in defaults or _as_listed(defaults[k]) != _as_listed(v)}
+    if task:
+        label += " " + " ".join(f"{k}={_as_listed(v)}" for k, v in task.items())
     if config.get("memory_reset_prob"):
         label += f" memory {config['memory_reset_prob']:g}"
     return label
+
+
+def _as_listed(value) -> str:
+    """A config value as a label shows it: numbers in %g, sequences as lists of them."""
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(_as_listed(v) for v in value) + "]"
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{value:g}"
+    return str(value)
 
 
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:

@@ -63,7 +63,7 @@ class _EnvSlice:
     def __init__(self, start: int, count: int, scene: SceneConfig, task: TaskConfig,
                  memory: MemoryResetConfig | None = None):
         self.start = start
-        self.envs = [BridgeEnv(scene, task, observe_sizes=sizes_observed(task))
+        self.envs = [BridgeEnv(scene, task, observe_sizes=sizes_observed(scene, task))
                      for _ in range(count)]
         self.hard = [False] * count
         self.returns = [0.0] * count
@@ -200,7 +200,7 @@ class ParallelEnvs:
         self.memory = memory  # memory resets (training only), None: every episode fresh
         self.num_envs = num_envs
         self.observation_shape = (self.scene.num_blocks + 2,
-                                  object_dim(sizes_observed(self.task)))
+                                  object_dim(sizes_observed(self.scene, self.task)))
         self.restarts = 0  # workers restarted after a loss, over the backend's life
         self._hard_case_prob: float | None = None  # the last set: a restarted worker's too
         self._lost: set[int] = set()

@@ -56,7 +56,7 @@ def make_policy(config: TrainConfig) -> BlueprintPolicy:
         num_y=task.y_grid.count, num_z=task.z_grid.count, num_angle=task.angle_grid.count,
         arch=config.arch, feature_dim=config.feature_dim, n_attention=config.n_attention,
         autoregressive=config.autoregressive, length_scale=config.length_scale,
-        object_dim=object_dim(sizes_observed(task))))
+        object_dim=object_dim(sizes_observed(config.scene_config(), task))))
 
 
 def make_curriculum(config: TrainConfig) -> AdaptiveCurriculum:
@@ -133,6 +133,8 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
     (default: this machine's; an ablation's Ray task passes the CPUs it holds): the rollout
     workers unless `config.workers` says, and the update's threads unless `update_threads`
     says (fewer threads than cores keep the update fast beside other jobs: TRAINING.md)."""
+    if update_threads is not None and update_threads < 1:
+        raise ValueError(f"update_threads must be >= 1, got {update_threads}")
     run_dir = Path(run_dir)
     # Where a run computes is not what it is: not a TrainConfig field, so a run may resume or
     # branch on another device (CPU and CUDA differ in rounding, so only a CPU run is bit-exact).

@@ -41,9 +41,9 @@ class PolicyDesigner:
             self.policy = load_policy(self.checkpoint, grids.y_grid.count, grids.z_grid.count,
                                       grids.angle_grid.count)
         if sees_sizes(self.policy) != env.observe_sizes:  # run_design makes them agree
-            has = "have" if sees_sizes(self.policy) else "lack"
-            raise ValueError(f"{self.checkpoint}: its tokens {has} block lengths, the env's "
-                             f"do not (observe_sizes={env.observe_sizes})")
+            has = {True: "have", False: "lack"}
+            raise ValueError(f"{self.checkpoint}: its tokens {has[sees_sizes(self.policy)]} "
+                             f"block lengths and the env's {has[env.observe_sizes]} them")
         torch.manual_seed(self.seed)
 
     def act(self, observation: np.ndarray) -> np.ndarray:

@@ -45,7 +45,7 @@ from bridgecraft.config import (
 )
 from bridgecraft.design import min_blocks_or_none
 from bridgecraft.env.actions import ActionCodec
-from bridgecraft.env.observation import OBJECT_DIM, SIZED_OBJECT_DIM, observe
+from bridgecraft.env.observation import object_dim, observe
 from bridgecraft.env.reward import reward_terms
 from bridgecraft.env.tasks import Case, check_valley, sample_case
 from bridgecraft.sim import BridgeSim, check_center, check_gap
@@ -67,7 +67,7 @@ class BridgeEnv(gym.Env):
         self.action_space = gym.spaces.MultiDiscrete(self.codec.nvec)
         self.observation_space = gym.spaces.Box(
             -np.inf, np.inf, dtype=np.float32, shape=(
-                self.scene.num_blocks + 2, SIZED_OBJECT_DIM if observe_sizes else OBJECT_DIM))
+                self.scene.num_blocks + 2, object_dim(observe_sizes)))
         self.sim = BridgeSim(self.scene)
         self.case = Case(self.sim.gap, self.sim.center)
         self.step_count = 0

@@ -32,11 +32,12 @@ def object_dim(sizes: bool) -> int:
     return SIZED_OBJECT_DIM if sizes else OBJECT_DIM
 
 
-def sizes_observed(task) -> bool:
-    """Whether a training task's envs show each block's length: a task that draws lengths
-    (`TaskConfig.block_length_choices`) does, so that its policy can tell its blocks apart;
-    the paper's task does not, and its tokens stay the paper's."""
-    return task.block_length_choices is not None
+def sizes_observed(scene, task) -> bool:
+    """Whether a training run's envs show each block's length: where its blocks' lengths
+    differ (drawn by the task, `TaskConfig.block_length_choices`, or fixed by the scene) they
+    do, so that its policy can tell its blocks apart; with the paper's blocks, all l long,
+    they do not, and the tokens stay the paper's."""
+    return task.block_length_choices is not None or not scene.unit_blocks
 
 
 def quat_to_euler(quat: np.ndarray) -> np.ndarray:
@@ -53,8 +54,7 @@ def observe(sim: BridgeSim, step: int, horizon: int, reset_token: float,
     """`available`: blocks 0 .. available - 1 may be placed (None: all); `sizes`: the
     tokens carry each block's length (SIZED_OBJECT_DIM entries)."""
     num_blocks = sim.config.num_blocks
-    obs = np.zeros((num_blocks + 2, SIZED_OBJECT_DIM if sizes else OBJECT_DIM),
-                   dtype=np.float32)
+    obs = np.zeros((num_blocks + 2, object_dim(sizes)), dtype=np.float32)
     poses = sim.block_poses()
     obs[:num_blocks, POSITION] = poses[:, :3]
     obs[:num_blocks, 3:6] = quat_to_euler(poses[:, 3:])

@@ -117,7 +117,7 @@ class Builder:
         self.joints = deck_joints(instructions, self.scene, self.params)
         # The staging row as the camera sees it before anything moves: for the report's
         # length errors only (each pick looks again).
-        lengths = seen_lengths(self.arm, self.staged_blocks())
+        seen = seen_lengths(self.arm, self.staged_blocks())
         placements = []
         for index, (instruction, z, reset) in enumerate(
                 effective_targets(instructions, self.scene, self.gap, self.center)):
@@ -127,7 +127,7 @@ class Builder:
         with contextlib.suppress(MotionError):
             self.arm.move_to(self.arm.home)
         report = judge_build(self.arm, self.scene, self.gap, self.center, placements,
-                             time.perf_counter() - start, lengths)
+                             time.perf_counter() - start, seen)
         report.final_cracks_closed_m = final_cracks
         return report
 

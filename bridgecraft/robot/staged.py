@@ -5,7 +5,9 @@ The designed block's length is the scene's (`SceneConfig.lengths[instruction.blo
 staged blocks' lengths are measured from the staging camera's boxes (`BlockEstimate.extents`),
 never read from the simulator. A seen length is taken for the designed one within a margin
 that no other length on offer is within: half the smallest difference between the lengths on
-offer, and at most `BuildParams.length_tolerance`.
+offer, and at most `BuildParams.length_tolerance`. Where every block is of one length, any
+staged block is taken, as the arm did before it measured lengths (a block put back askew
+after a failed placement may measure long).
 """
 
 from __future__ import annotations
@@ -18,10 +20,11 @@ from bridgecraft.robot.perception import BlockEstimate
 
 def length_margin(lengths: tuple[float, ...], tolerance: float) -> float:
     """How far a seen length may be off a designed one among blocks of `lengths`: half the
-    smallest difference between two different lengths, capped at `tolerance`."""
+    smallest difference between two different lengths, capped at `tolerance`; unbounded
+    where all blocks are of one length (any staged block is one of them, however it lies)."""
     distinct = np.unique(np.round(lengths, 9))
     if len(distinct) < 2:
-        return tolerance
+        return float("inf")
     return min(tolerance, float(np.diff(distinct).min()) / 2)
 
 
