@@ -213,7 +213,8 @@ def test_checkpoint_of_another_observation_size_is_refused(tmp_path):
     payload = {"format": 1, "policy_config": {"num_y": 141, "num_z": 61, "num_angle": 13,
                                               "object_dim": 17}, "policy": {}}
     torch.save(payload, tmp_path / "other.pt")
-    with pytest.raises(ValueError, match="17-D object tokens; this environment has 14"):
+    with pytest.raises(ValueError, match=r"17-D object tokens; the envs have 14 \(the paper's\) "
+                                         r"or 15 \(with block lengths\)"):
         load_policy(tmp_path / "other.pt")
     (tmp_path / "junk.pt").write_text("not a checkpoint")
     with pytest.raises(ValueError, match="is not a bridgecraft checkpoint"):

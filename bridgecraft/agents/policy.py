@@ -88,10 +88,12 @@ class AttentionBlock(nn.Module):
         return self.norm_feed_forward(x + self.feed_forward(x))
 
 
-def sees_sizes(policy: BlueprintPolicy) -> bool:
+def sees_sizes(policy) -> bool:
     """Whether the policy's tokens carry each block's length (BridgeSizes-v0's), so that its
-    envs must show them; the paper's tokens do not."""
-    return policy.config.object_dim == tokens.SIZED_OBJECT_DIM
+    envs must show them; the paper's tokens do not. An agent of another kind (anything with
+    `act`, as `evaluate` takes, without a PolicyConfig) is given the paper's tokens."""
+    config = getattr(policy, "config", None)
+    return getattr(config, "object_dim", tokens.OBJECT_DIM) == tokens.SIZED_OBJECT_DIM
 
 
 class Extractor(nn.Module):
