@@ -294,7 +294,7 @@ def test_pillar_with_no_room_for_the_sideways_hand_is_carried_upright(monkeypatc
     target = np.array([0.0, 0.02, 0.06])
     assert builder._stand_ins(target) == []
     left_edge = center - width / 2  # the target is left of the middle: that cliff first
-    spots = builder._cliff_top_spots(target)
+    spots = builder._cliff_top_spots(target, builder.scene.block_length)
     assert [spot[1] for spot in spots] == pytest.approx(
         [left_edge - CLIFF_SPOT_INSET, center + width / 2 + CLIFF_SPOT_INSET])
     carried = []
@@ -320,13 +320,13 @@ def test_crack_to_close_is_at_the_new_decks_own_end():
     builder = Builder(SCENE, 0.32)
     half = SCENE.block_length / 2
     seen = [(-0.18, -0.06), (-0.0565, -0.0565 + 2 * half)]
-    shift, grip_y = builder._crack_next_to(0.0, seen)
+    shift, grip_y = builder._crack_next_to(0.0, seen, builder.scene.block_length)
     assert shift == pytest.approx(-(0.0035 - ABUT_CLEARANCE))
     assert grip_y == pytest.approx(-0.0565 + half)
     # The last deck, at y = 0.12, lies flush against that one: the camera sees the two as one
     # surface, whose left end (with the crack beyond it) is the other deck's, not this one's.
     seen[1:] = [(-0.0565, 0.0585 + 2 * half)]
-    assert builder._crack_next_to(0.1185, seen) is None
+    assert builder._crack_next_to(0.1185, seen, builder.scene.block_length) is None
 
 
 def test_crack_is_pushed_shut_from_the_decks_free_end(monkeypatch):
@@ -354,7 +354,8 @@ def test_crack_is_pushed_shut_from_the_decks_free_end(monkeypatch):
         raise AssertionError("slid, not pushed")
 
     monkeypatch.setattr(builder, "_slide", no_slide)
-    closed = builder.close_crack(np.array([0.0, half, deck_z]), angle=0.0)
+    closed = builder.close_crack(np.array([0.0, half, deck_z]), angle=0.0,
+                                   length=builder.scene.block_length)
     assert closed == pytest.approx(crack - ABUT_CLEARANCE, abs=0.001)
     first, second = data.xpos[ids.block_bodies[1:3], 1]
     assert second - first - 2 * half < 0.0015  # the ray test tolerates cracks under 2 mm
@@ -509,7 +510,8 @@ def test_only_the_blueprints_joints_are_closed(monkeypatch):
     monkeypatch.setattr(builder, "_deck_intervals", lambda tolerance: seen_first)
     target = np.array([0.0, second.y, deck_z])
     builder.joints = deck_joints([first, second], SCENE)
-    assert builder.abutted_target(target, 0.0) == pytest.approx(target)
+    length = builder.scene.block_length
+    assert builder.abutted_target(target, 0.0, length) == pytest.approx(target)
     builder.joints = None  # joints unknown: any seen neighbour within reach is one
-    assert builder.abutted_target(target, 0.0)[1] == pytest.approx(
+    assert builder.abutted_target(target, 0.0, length)[1] == pytest.approx(
         first.y + 2 * half + ABUT_CLEARANCE)

@@ -78,21 +78,15 @@ class Cracks:
             abs(joint[1] - z) < self.scene.block_thickness / 2
             and abs(joint[0] - y) < self.params.abut_range for joint in joints)
 
-    def _half(self, length: float | None) -> float:
-        """Half a deck's length; None: the unit length l."""
-        return (self.scene.block_length if length is None else length) / 2
-
     # ------------------------------------------------------------------ one new deck
-    def abutted_target(self, target: np.ndarray, angle: float,
-                       length: float | None = None) -> np.ndarray:
-        """Shift a flat deck's target along y so that its ends (the deck `length` long; None:
-        the unit length l) touch the decks already in place next to them (seen by the
-        bridge camera)."""
+    def abutted_target(self, target: np.ndarray, angle: float, length: float) -> np.ndarray:
+        """Shift a flat deck's target along y so that its ends (the deck `length` long) touch
+        the decks already in place next to them (seen by the bridge camera)."""
         if kind_of(angle) != "deck":
             return target
         reach, clearance = self.params.abut_range, self.params.abut_clearance
         intervals = self.deck_intervals(self.params.deck_gap_tolerance)
-        half = self._half(length)
+        half = length / 2
         left_end, right_end = target[1] - half, target[1] + half
         shift_left = [end + clearance - left_end for _, end in intervals
                       if abs(end - left_end) < reach
@@ -107,9 +101,8 @@ class Cracks:
         shifted[1] += float(np.mean(shifts)) if shift_left and shift_right else shifts[0]
         return shifted
 
-    def close_crack(self, target: np.ndarray, angle: float,
-                    length: float | None = None) -> float:
-        """After a flat deck `length` long (None: the unit length l) is placed: if the bridge
+    def close_crack(self, target: np.ndarray, angle: float, length: float) -> float:
+        """After a flat deck `length` long is placed: if the bridge
         camera sees a crack wider than
         `crack_limit` between it and a deck it should touch, push the deck shut from its far
         end (`push`) where that end is free, else grasp it again where it lies and slide it
@@ -127,7 +120,7 @@ class Cracks:
         if crack is None:
             return 0.0
         shift, deck_center = crack
-        half = self._half(length)
+        half = length / 2
         near_end = deck_center + np.sign(shift) * half
         if not self.designed_joint(near_end, target[2]):
             return 0.0
@@ -143,13 +136,13 @@ class Cracks:
         return abs(shift)
 
     def crack_next_to(self, y: float, intervals: Intervals,
-                      length: float | None = None) -> tuple[float, float] | None:
+                      length: float) -> tuple[float, float] | None:
         """(shift that closes it, the deck's seen centre) for a crack wider than
-        `crack_limit` between the deck `length` long (None: the unit length l) around `y`
+        `crack_limit` between the deck `length` long around `y`
         and a neighbour within `abut_range`, both among the seen deck `intervals`, else
         None."""
         reach, clearance = self.params.abut_range, self.params.abut_clearance
-        half = self._half(length)
+        half = length / 2
         own = [iv for iv in intervals if iv[0] - half / 2 <= y <= iv[1] + half / 2]
         if not own:
             return None

@@ -157,12 +157,10 @@ class PillarPlacer:
                 occupied.append(spot)
             raise
 
-    def cliff_top_spots(self, target: np.ndarray,
-                        length: float | None = None) -> list[np.ndarray]:
-        """Upright centres of a block `length` long (None: the unit length l) on the cliff
+    def cliff_top_spots(self, target: np.ndarray, length: float) -> list[np.ndarray]:
+        """Upright centres of a block `length` long on the cliff
         tops (`cliff_spot_inset` in from the edge, `cliff_spot_x` towards the arm), the
         cliff nearer to `target` first, leaving out spots a block was left on."""
-        length = self.scene.block_length if length is None else length
         z = self.scene.cliff_height + length / 2
         offset = self.context.gap / 2 + self.params.cliff_spot_inset
         center = self.context.center
