@@ -431,10 +431,11 @@ def table_quality_rows() -> str:
         shown = [r for r in evaluated if int(r["iteration"]) % QUALITY_STEP == 0]
         if evaluated and evaluated[-1] not in shown:
             shown.append(evaluated[-1])
+        change = quality_change(config)
         for row in shown:
             recent = [float(r["episode_success"])
                       for r in progress[max(0, int(row["iteration"]) - 5):int(row["iteration"])]]
-            rows.append([run_dir.name, quality_change(config), row["iteration"],
+            rows.append([run_dir.name, change, row["iteration"],
                          sci(float(row["env_steps"])), rate(float(row["eval_hard_success"])),
                          rate(float(row["eval_flat_success_rate"]))
                          if row.get("eval_flat_success_rate") else "–",
