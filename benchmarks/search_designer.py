@@ -1,10 +1,12 @@
 """The policy alone against the policy with design-time search, on the val split.
 
     .venv/bin/python benchmarks/search_designer.py [--checkpoint PATH] [--cases hard|all]
-        [--episodes 100] [--search 8] [--json FILE]
+        [--episodes 100] [--search 8] [--lookahead 0] [--depth 12] [--rollout-steps 10]
+        [--json FILE]
 
 For each case of the val split (never the test cases: this is for choosing), the designer of
-`bridgecraft design` (the deterministic policy) and `design --search K` each design the gap;
+`bridgecraft design` (the deterministic policy), `design --search K` (K > 0) and
+`design --lookahead W` (W > 0) each design the gap;
 reported per designer: success, flat success (deck variation under the paper's d), minimal
 material (solved with no more blocks than the oracle), `robust` (solved, passes the arm's
 margin check, `design/robustness.py`) and the median and largest design time in seconds.
@@ -18,11 +20,14 @@ import statistics
 import time
 from pathlib import Path
 
+import torch
+
 from bridgecraft.commands.designing import named_designer
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design import min_blocks_or_none
 from bridgecraft.design.robustness import robust
 from bridgecraft.designers import run_design
+from bridgecraft.designers.lookahead import DEFAULT_DEPTH, DEFAULT_ROLLOUT_STEPS, LookaheadDesigner
 from bridgecraft.env.tasks import case_set
 
 
@@ -39,19 +44,42 @@ def row(designs: list[dict]) -> dict:
             "design_seconds_max": max(times)}
 
 
+def checkpoint_progress(checkpoint: Path | None) -> dict:
+    """A training checkpoint's iteration and env steps (it moves on as its run resumes); a
+    shipped model's file has none."""
+    if checkpoint is None:
+        return {}
+    saved = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    return {key: saved[key] for key in ("iteration", "env_steps") if key in saved}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoint", type=Path, help="the policy (default: the shipped model)")
     parser.add_argument("--cases", choices=["hard", "all"], default="hard")
     parser.add_argument("--episodes", type=int, default=100, help="val cases (default 100)")
-    parser.add_argument("--search", type=int, default=8, help="candidates K (default 8)")
+    parser.add_argument("--search", type=int, default=8,
+                        help="candidates K (default 8; 0: no such row)")
+    parser.add_argument("--lookahead", type=int, default=0,
+                        help="lookahead width W (default 0: no such row)")
+    parser.add_argument("--depth", type=int, default=DEFAULT_DEPTH,
+                        help=f"lookahead depth (default {DEFAULT_DEPTH}, `design`'s)")
+    parser.add_argument("--rollout-steps", type=int, default=DEFAULT_ROLLOUT_STEPS,
+                        help=f"lookahead rollout steps (default {DEFAULT_ROLLOUT_STEPS}, "
+                             f"`design`'s)")
     parser.add_argument("--json", type=Path, help="write the figures here too")
     args = parser.parse_args()
     scene, task = SceneConfig(), TaskConfig()
     d = task.flat_tolerance
-    designers = {"policy": named_designer("policy", args.checkpoint),
-                 f"policy + search {args.search}": named_designer("policy", args.checkpoint,
-                                                                  search=args.search)}
+    designers = {"policy": named_designer("policy", args.checkpoint)}
+    if args.search:
+        designers[f"policy + search {args.search}"] = named_designer(
+            "policy", args.checkpoint, search=args.search)
+    if args.lookahead:
+        # `design --lookahead W`'s designer, with this depth and these rollouts.
+        cli = named_designer("policy", args.checkpoint, lookahead=args.lookahead)
+        designers[f"policy + lookahead {args.lookahead}"] = LookaheadDesigner(
+            cli.policy, args.lookahead, args.depth, args.rollout_steps, cli.margin)
     results: dict[str, list[dict]] = {name: [] for name in designers}
     for case in case_set(args.episodes, 0, scene, task, args.cases, split="val"):
         least = min_blocks_or_none(case.gap, case.center, scene, task)
@@ -66,7 +94,8 @@ def main() -> None:
                 "robust": outcome.success and robust(outcome.instructions, scene, case.gap,
                                                      case.center)})
     figures = {"split": "val", "cases": args.cases, "checkpoint": str(args.checkpoint or
-               "the shipped model"), **{name: row(rows) for name, rows in results.items()}}
+               "the shipped model"), **checkpoint_progress(args.checkpoint),
+               **{name: row(rows) for name, rows in results.items()}}
     print(json.dumps(figures, indent=1))
     if args.json:
         args.json.write_text(json.dumps(figures, indent=1) + "\n")

@@ -2,7 +2,7 @@
 blocks and wider gaps, with no training on them (issue 49, part 4).
 
     .venv/bin/python benchmarks/zero_shot_reach.py [--cases-per-bin 20] [--blocks 7 9 12]
-        [--search K] [--search-from 2.5] [--seed 0] [--json FILE]
+        [--search K] [--lookahead W] [--search-from 2.5] [--seed 0] [--json FILE]
     .venv/bin/python benchmarks/zero_shot_reach.py --table FILE   # FILE's figures, as Markdown
 
 Gaps are binned by 0.5 l from 0.5 l to 4.5 l (l = 0.12 m); every bin draws its cases, gap
@@ -16,7 +16,9 @@ design --blocks N` uses by default, batched over the cases; the share solved wit
 flat within the paper's d; and the oracle's mean minimal block count, the reference. With
 `--search K`, also the designer of `bridgecraft design --search K` (the best of the policy's
 deterministic design and K - 1 samples, the arm's margin check among the criteria,
-`designers/search.py`) on the bins from `--search-from` l up. Also the headline: success
+`designers/search.py`), and with `--lookahead W` the designer of `design --lookahead W` (the
+rollout search, `designers/lookahead.py`), on the bins from `--search-from` l up. Also the
+headline: success
 over 3.5-4.5 l for each block count and designer. Prints JSON (and writes it with --json).
 """
 
@@ -64,9 +66,11 @@ def summary(records: list[dict], flat_tolerance: float) -> dict:
             "oracle_no_design": sum(r["min_blocks"] is None for r in records)}
 
 
-def searched(cases: list[Case], scene: SceneConfig, task, search: int) -> list[dict]:
-    """`design --search K`'s designs of the cases, one design episode each."""
-    designer = named_designer("policy", search=search)
+def searched(cases: list[Case], scene: SceneConfig, task, search: int = 0,
+             lookahead: int = 0) -> list[dict]:
+    """`design --search K`'s (or `--lookahead W`'s) designs of the cases, one design episode
+    each."""
+    designer = named_designer("policy", search=search, lookahead=lookahead)
     records = []
     for case in cases:
         outcome = run_design(case.gap, designer, center=case.center, scene=scene, task=task)
@@ -91,12 +95,17 @@ def percent(figures: dict | None) -> str:
     return "–" if figures is None else f"{100 * figures['success_rate']:.0f} %"
 
 
+def searchers(search: int, lookahead: int) -> list[str]:
+    """The designers measured beside the policy, by name."""
+    return ([f"policy + search {search}"] if search else []) + (
+        [f"policy + lookahead {lookahead}"] if lookahead else [])
+
+
 def table(figures: dict) -> str:
     """Success by gap bin (rows) for each block count and designer (columns), then the
     headline row, as Markdown."""
-    search = f"policy + search {figures['search']}"
-    columns = [(blocks, name) for blocks in figures["by_blocks"]
-               for name in ("policy", search) if name == "policy" or figures["search"]]
+    names = ["policy", *searchers(figures["search"], figures.get("lookahead", 0))]
+    columns = [(blocks, name) for blocks in figures["by_blocks"] for name in names]
     bins = sorted({tuple(row["bin_l"]) for each in figures["by_blocks"].values()
                    for row in each["bins"]})
     lines = ["| gap (l) | " + " | ".join(f"{blocks} blocks, {name}" for blocks, name in columns)
@@ -121,6 +130,8 @@ def main() -> None:
     parser.add_argument("--blocks", type=int, nargs="+", default=[7, 9, 12])
     parser.add_argument("--search", type=int, default=0,
                         help="also `design --search K` (default 0: the policy alone)")
+    parser.add_argument("--lookahead", type=int, default=0,
+                        help="also `design --lookahead W` (default 0: not measured)")
     parser.add_argument("--search-from", type=float, default=2.5,
                         help="lowest bin (in l) the search designs (default 2.5)")
     parser.add_argument("--seed", type=int, default=0)
@@ -131,15 +142,17 @@ def main() -> None:
     if args.table:
         print(table(json.loads(args.table.read_text())))
         return
-    if args.cases_per_bin < 1 or args.search < 0 or args.seed < 0:
-        parser.error("--cases-per-bin must be >= 1, --search and --seed >= 0")
+    if args.cases_per_bin < 1 or min(args.search, args.lookahead, args.seed) < 0:
+        parser.error("--cases-per-bin must be >= 1, --search, --lookahead and --seed >= 0")
     torch.set_num_threads(1)
     policy, _, task = load_policy_and_tasks(shipped_model_path())
     unit = SceneConfig().block_length
-    search_name = f"policy + search {args.search}"
+    searches = dict(zip(searchers(args.search, args.lookahead),
+                        [{"search": k} for k in [args.search] if k]
+                        + [{"lookahead": w} for w in [args.lookahead] if w]))
     figures = {"checkpoint": "the shipped model", "cases_per_bin": args.cases_per_bin,
-               "seed": args.seed, "search": args.search, "search_from_l": args.search_from,
-               "by_blocks": {}}
+               "seed": args.seed, "search": args.search, "lookahead": args.lookahead,
+               "search_from_l": args.search_from, "by_blocks": {}}
     for blocks in args.blocks:
         scene = SceneConfig(num_blocks=blocks)
         rows, start = [], time.perf_counter()
@@ -150,16 +163,16 @@ def main() -> None:
             row = {"bin_l": [low, high],
                    "policy": summary(run_episodes(policy, cases, scene, task),
                                      task.flat_tolerance)}
-            if args.search and low >= args.search_from:
-                row[search_name] = summary(searched(cases, scene, task, args.search),
-                                           task.flat_tolerance)
+            for name, how in searches.items():
+                if low >= args.search_from:
+                    row[name] = summary(searched(cases, scene, task, **how),
+                                        task.flat_tolerance)
             rows.append(row)
             print(json.dumps({"blocks": blocks, **row}), flush=True)
         figures["by_blocks"][str(blocks)] = {
             "bins": rows, "seconds": round(time.perf_counter() - start, 1),
             "headline_3.5_4.5_l": {name: headline(rows, name)
-                                   for name in ("policy", search_name) if args.search
-                                   or name == "policy"}}
+                                   for name in ("policy", *searches)}}
     print(json.dumps(figures, indent=1))
     if args.json:
         args.json.write_text(json.dumps(figures, indent=1) + "\n")

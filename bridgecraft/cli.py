@@ -106,6 +106,12 @@ def _candidates(text: str) -> int:
     return _whole_number(text, 0, MAX_CANDIDATES)
 
 
+def _lookahead_width(text: str) -> int:
+    from bridgecraft.designers.lookahead import MAX_WIDTH
+
+    return _whole_number(text, 0, MAX_WIDTH)
+
+
 def _add_gap(command: argparse.ArgumentParser) -> None:
     command.add_argument("--width", type=_width, required=True,
                          help="gap between the cliffs in metres: in (0, what the blocks can "
@@ -146,6 +152,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="the best of K designs of the policy (its deterministic one and "
                              "K - 1 samples, seeded --seed + 1 ...), judged in the design "
                              "simulator (default 0: the deterministic design alone)")
+    design.add_argument("--lookahead", type=_lookahead_width, default=0, metavar="W",
+                        help="rollout search: at each of the first steps, the policy's W most "
+                             "probable actions, each followed by the policy's own design, "
+                             "judged in the design simulator (default 0: off)")
     design.add_argument("--image", type=Path, help="PNG of the final scene")
     design.add_argument("--video", type=Path, help="GIF or MP4, one frame per instruction")
     design.add_argument("--json", action="store_true", help="print one JSON object")
@@ -292,7 +302,8 @@ def _design(args) -> int:
     try:
         outcome = design(args.width, args.designer, args.checkpoint, args.stochastic,
                          center=args.center, seed=args.seed, image=args.image,
-                         video=args.video, search=args.search, scene=scene)
+                         video=args.video, search=args.search, scene=scene,
+                         lookahead=args.lookahead)
     except DesignError as error:  # a finding about the blocks, not bad input
         print(f"bridgecraft: {error}", file=sys.stderr)
         return EXIT_NO_DESIGN

@@ -1,16 +1,18 @@
 """Pictures of the learned strategies: the policy designing bridges of 1, 3, 5 and 7 blocks.
 
     .venv/bin/python scripts/policy_strategies.py [--checkpoint models/ppg_shared.pt]
-        [--out docs/images] [--gif-blocks 3 5]
+        [--lookahead W] [--out docs/images] [--gif-blocks 3 5]
 
 Sweeps gap widths (centred cliffs) from narrow to wide with the deterministic policy and,
 for each bridge size, keeps the first width where the policy's bridge stands with exactly
-that many blocks. A size it never builds with exactly that many blocks is drawn at the
+that many blocks and the oracle needs as many (else the first where it stands with that
+many). A size it never builds with exactly that many blocks is drawn at the
 first width where its bridge stands and the oracle needs that many (the summary gives the
 blocks it used); a size found in neither way is reported, not drawn. Writes
-`policy_<k>blocks.png`, one panel per instruction that changed the scene (an instruction
-that moves nothing, such as a reset of a block already in staging, has no panel), and GIFs
-of those steps for the sizes in --gif-blocks.
+`policy_<k>blocks.png` (`lookahead_<k>blocks.png` for `design --lookahead W`'s designer, the
+rollout search over the policy's designs), one panel per instruction that changed the scene
+(an instruction that moves nothing, such as a reset of a block already in staging, has no
+panel), and GIFs of those steps for the sizes in --gif-blocks.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bridgecraft.commands.designing import named_designer
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design import min_blocks_or_none
 from bridgecraft.designers import run_design
@@ -67,7 +70,7 @@ def montage(outcome, steps: list[int], path: Path, oracle_blocks: int | None) ->
         axis.imshow(outcome.frames[step])
         axis.set_title(f"step {step}: block {instruction.block} to y={instruction.y:+.3f}, "
                        f"z={instruction.z:.3f}, {instruction.angle:+.0f}°", fontsize=7)
-    figure.suptitle(f"policy, gap {outcome.width:.3f} m (the oracle's bridge: "
+    figure.suptitle(f"{outcome.designer}, gap {outcome.width:.3f} m (the oracle's bridge: "
                     f"{count_blocks(oracle_blocks)}): {count_blocks(outcome.blocks_used)}, "
                     f"{len(steps)} of {len(outcome.instructions)} instructions changed the "
                     f"scene", fontsize=10)
@@ -82,28 +85,37 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("docs/images"))
     parser.add_argument("--gif-blocks", type=int, nargs="*", default=[3, 5])
     parser.add_argument("--step", type=float, default=SWEEP_STEP, help="m between widths")
+    parser.add_argument("--lookahead", type=int, default=0,
+                        help="draw `design --lookahead W`'s designs (default 0: the policy's)")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    designer = PolicyDesigner(args.checkpoint)
+    designer = (named_designer("policy", args.checkpoint, lookahead=args.lookahead)
+                if args.lookahead else PolicyDesigner(args.checkpoint))
+    prefix = "lookahead" if args.lookahead else "policy"
     scene, task = SceneConfig(), TaskConfig()
     low, high = gap_range(scene, task)
-    exact, by_oracle, oracle_blocks, tried = {}, {}, {}, 0  # size -> first standing width
+    # size -> the first standing width: minimal with that many blocks, with that many, or
+    # where the oracle needs that many
+    minimal, exact, by_oracle, oracle_blocks, tried = {}, {}, {}, {}, 0
     for width in map(float, np.arange(low, high + 1e-9, args.step)):
         outcome = run_design(width, designer)
         tried += 1
         if outcome.success:
             oracle_blocks[width] = min_blocks_or_none(width, 0.0, scene, task)
+            if outcome.blocks_used == oracle_blocks[width]:
+                minimal.setdefault(outcome.blocks_used, width)
             exact.setdefault(outcome.blocks_used, width)
             by_oracle.setdefault(oracle_blocks[width], width)
-    summary = {"widths_tried": tried, "checkpoint": str(args.checkpoint), "sizes": {}}
+    summary = {"widths_tried": tried, "checkpoint": str(args.checkpoint),
+               "lookahead": args.lookahead, "sizes": {}}
     for size in BRIDGE_SIZES:
-        width = exact.get(size, by_oracle.get(size))
+        width = minimal.get(size, exact.get(size, by_oracle.get(size)))
         if width is None:
             summary["sizes"][size] = None
             continue
         outcome = run_design(width, designer, record=True)
         steps = changing_steps(outcome.frames)
-        path = args.out / f"policy_{size}blocks.png"
+        path = args.out / f"{prefix}_{size}blocks.png"
         montage(outcome, steps, path, oracle_blocks[width])
         if size in args.gif_blocks:
             save_video(path.with_suffix(".gif"), [outcome.frames[0]]

@@ -401,6 +401,26 @@ def table_search() -> str:
                           "design s (median)", "design s (max)"], rows)
 
 
+def table_lookahead() -> str:
+    """The design-quality run's policy alone and with lookahead, on val hard and whole-space
+    cases (`benchmarks/search_designer.py --lookahead W`)."""
+    rows, measured = [], set()
+    for cases in ("hard", "all"):
+        figures = load(f"docs/results/lookahead_val_{cases}.json")
+        measured.add(f"iteration {figures['iteration']}, {sci(figures['env_steps'])} steps")
+        for name, row in figures.items():
+            if isinstance(row, dict):
+                rows.append([name, {"hard": "hard", "all": "whole space"}[cases],
+                             str(row["cases"]), rate(row["success_rate"]),
+                             pct(row["flat_success_rate"]), pct(row["minimal_material_rate"]),
+                             pct(row["robust_rate"]), f"{row['design_seconds_median']:.1f}",
+                             f"{row['design_seconds_max']:.1f}"])
+    return rows_to_table([f"designer (val split; policy at {', '.join(sorted(measured))})",
+                          "cases", "count", "success", "flat success",
+                          "minimal material", "robust", "design s (median)",
+                          "design s (max)"], rows)
+
+
 QUALITY_RUNS = "training/design_quality"
 QUALITY_PRESET = "configs/design_quality.json"
 QUALITY_STEP = 25  # iterations between the rows compared at equal steps (the snapshots')
@@ -521,6 +541,7 @@ TABLES = {
     "placement-check": table_placement_check,
     "design-quality": table_design_quality,
     "search": table_search,
+    "lookahead": table_lookahead,
     "quality-rows": table_quality_rows,
 }
 

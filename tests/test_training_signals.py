@@ -176,3 +176,22 @@ def test_the_design_quality_preset_loads_and_evaluates_in_the_papers_mdp():
     assert config.total_steps == 10_000_000  # the budget
     assert config.length_scale == 20 and task.c_mat == 1.0
     assert paper_mdp(task) == TaskConfig()
+
+
+@pytest.mark.parametrize("name, change", [
+    ("design_quality_memory.json", {"memory_reset_prob": 0.5, "memory_capacity": 64,
+                                    "memory_keep": 4}),
+    ("design_quality_noise.json", {"task.placement_noise_m": 0.002,
+                                   "task.placement_noise_deg": 1.0}),
+])
+def test_each_ablation_config_is_the_preset_with_its_one_change(name, change):
+    preset = TrainConfig.load(PRESET).to_dict()
+    config = TrainConfig.load(PRESET.parent / name)
+    changed = config.to_dict()
+    for key, value in change.items():
+        section, _, field = key.rpartition(".")
+        target = changed[section] if section else changed
+        assert target.pop(field) == value
+        (preset[section] if section else preset).pop(field, None)
+    assert changed == preset  # nothing else differs
+    assert paper_mdp(config.task_config()) == TaskConfig()  # evaluated in the paper's MDP

@@ -41,20 +41,30 @@ def designer_name(name: str | None, scene: SceneConfig, checkpoint: Path | None 
 
 
 def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool = False,
-                   seed: int = 0, search: int = 0) -> Designer:
+                   seed: int = 0, search: int = 0, lookahead: int = 0) -> Designer:
     """The designer `--designer name` means; only the policy takes the other arguments. With
     `search` K > 0, the best of the policy's deterministic design and K - 1 stochastic ones
     (sampled with seeds seed + 1 ... seed + K - 1), the arm's margin check among the criteria
-    (`designers/search.py`)."""
-    if search and (name != "policy" or stochastic):
-        given = "--stochastic" if name == "policy" else f"--designer {name}"
-        raise ValueError(f"--search applies to the deterministic policy only, got {given}")
+    (`designers/search.py`). With `lookahead` W > 0, the rollout search over the
+    deterministic policy's W most probable actions per step (`designers/lookahead.py`)."""
+    for flag, value in (("--search", search), ("--lookahead", lookahead)):
+        if value and (name != "policy" or stochastic):
+            given = "--stochastic" if name == "policy" else f"--designer {name}"
+            raise ValueError(f"{flag} applies to the deterministic policy only, got {given}")
+    if search and lookahead:
+        raise ValueError("--search and --lookahead are two searches: give one")
     if name != "policy":
         return make_designer(name)
     checkpoint = policy_checkpoint(checkpoint)
-    if not search:
+    if not (search or lookahead):
         return make_designer("policy", checkpoint=checkpoint, stochastic=stochastic, seed=seed)
     from bridgecraft.design.robustness import robust
+
+    if lookahead:
+        from bridgecraft.designers.lookahead import LookaheadDesigner
+
+        return LookaheadDesigner(make_designer("policy", checkpoint=checkpoint),
+                                 width=lookahead, margin=robust)
     from bridgecraft.designers.search import SearchDesigner
 
     # One loaded policy serves every proposal (proposal 0 runs first and loads it): only the
@@ -77,16 +87,18 @@ def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool =
 def design(width: float, designer: str | None = "policy", checkpoint: Path | None = None,
            stochastic: bool = False, center: float = 0.0, seed: int = 0,
            image: Path | None = None, video: Path | None = None,
-           search: int = 0, scene: SceneConfig | None = None) -> DesignOutcome:
+           search: int = 0, scene: SceneConfig | None = None,
+           lookahead: int = 0) -> DesignOutcome:
     """A design episode of `designer` (None: the default for the blocks, `designer_name`)
     on a gap of `width` at `center` with the blocks of `scene` (default the paper's), with
     its pictures written where asked (checked first, so that bad input writes nothing)."""
     check_picture_paths(image, video)
     scene = scene if scene is not None else SceneConfig()
-    if search and designer is None:
-        designer = "policy"  # --search searches the policy's designs
+    if (search or lookahead) and designer is None:
+        designer = "policy"  # the searches search the policy's designs
     name = designer_name(designer, scene, checkpoint)
-    outcome = run_design(width, named_designer(name, checkpoint, stochastic, seed, search),
+    outcome = run_design(width, named_designer(name, checkpoint, stochastic, seed, search,
+                                               lookahead),
                          center=center, seed=seed, record=bool(image or video), scene=scene)
     save_design_pictures(outcome, image, video)
     return outcome
