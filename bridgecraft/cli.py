@@ -153,9 +153,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "K - 1 samples, seeded --seed + 1 ...), judged in the design "
                              "simulator (default 0: the deterministic design alone)")
     design.add_argument("--lookahead", type=_lookahead_width, default=0, metavar="W",
-                        help="rollout search: at each of the first steps, the policy's W most "
-                             "probable actions, each followed by the policy's own design, "
-                             "judged in the design simulator (default 0: off)")
+                        help="rollout search: at each of the first steps, up to W of the "
+                             "policy's most probable actions, each followed by the policy's own "
+                             "design, judged in the design simulator (default 0: off)")
     design.add_argument("--image", type=Path, help="PNG of the final scene")
     design.add_argument("--video", type=Path, help="GIF or MP4, one frame per instruction")
     design.add_argument("--json", action="store_true", help="print one JSON object")

@@ -43,6 +43,7 @@ def test_the_played_design_is_the_chosen_one_and_no_worse_than_the_policys(gap):
     decode = BridgeEnv().decode
     assert outcome.instructions == [decode(np.array(a)) for a in chosen.actions]
     assert outcome.success == chosen.success and outcome.blocks_used == chosen.blocks
+    assert (outcome.success and outcome.roughness_m < 0.1) == chosen.flat
     flat = alone.success and alone.roughness_m < 0.1
     assert (outcome.success, chosen.flat) >= (alone.success, flat)
     if chosen.flat == flat:

@@ -2,12 +2,14 @@
 
 `LookaheadDesigner` improves a deterministic policy by rollout (one step of policy
 iteration, done at design time in the teleport simulator). At each of a design's first
-`depth` steps it tries the policy's `width` most probable actions there (one per distinct
-outcome), follows each with the policy's own design for `rollout_steps` steps, and scores
-every state so reached. The best design found (the incumbent) is kept and its next step is
-taken; where the incumbent ends at the current state, the step of the alternative whose
-rollout reached the best state is taken. The design returned is never worse, by the score,
-than the policy's own.
+`depth` steps it tries the distinct actions among the policy's 2 x `width` most probable
+there (at most `width`, one per distinct outcome), follows each with the policy's own design
+for `rollout_steps` steps, and scores every state so reached. Staged blocks of one length
+share a placement's probability, so on the paper's blocks few of those actions are distinct
+(3 of `width` 8 at the start of a 0.30 m design with the shipped model). The best design
+found (the incumbent) is kept and its next step is taken; where the incumbent ends at the
+current state, the step of the alternative whose rollout reached the best state is taken.
+The design returned is never worse, by the score, than the policy's own.
 
 A design may end at any step (a blueprint is its instructions up to there): the episodes of
 the paper's MDP run T steps, and the policy's own designs stop changing after their last
@@ -114,6 +116,10 @@ class LookaheadDesigner:
         return self.policy.observes_sizes
 
     def start(self, env: BridgeEnv) -> None:
+        if env.task.terminate_on_success:
+            # The played episode would end at its first success, short of the chosen design.
+            raise ValueError("lookahead plays designs to their chosen end; it needs a task "
+                             "with terminate_on_success False (the paper's)")
         self.policy.start(env)
         root = env.get_state()
         self.rollout_count = 0
@@ -123,7 +129,7 @@ class LookaheadDesigner:
         state, taken = root, ()
         while len(taken) < min(self.depth, env.task.horizon):
             if incumbent.flat and len(incumbent.actions) <= len(taken):
-                break  # a flat bridge, and what follows it only adds blocks
+                break  # a flat bridge: the search goes no deeper than it
             ahead = incumbent.actions[len(taken)] if len(incumbent.actions) > len(taken) else None
             best_alternative = None
             seen = {self._outcome(env, state, ahead)} if ahead is not None else set()
@@ -157,9 +163,9 @@ class LookaheadDesigner:
 
     def _alternatives(self, env: BridgeEnv, state: dict,
                       ahead: tuple[int, ...] | None) -> list[tuple[int, ...]]:
-        """The policy's most probable actions from `state`, `ahead` (the incumbent's next
-        action, whose continuation is known) left out, and of blocks still in staging one per
-        length: those are interchangeable."""
+        """The distinct actions among the policy's 2 x width most probable from `state`, at
+        most width: `ahead` (the incumbent's next action, whose continuation is known) left
+        out, and of blocks still in staging one per length (those are interchangeable)."""
         env.set_state(state)
         observation = torch.from_numpy(env.current_observation()).unsqueeze(0)
         with torch.no_grad():
@@ -225,7 +231,8 @@ class LookaheadDesigner:
         """The first design the margin check passes of the `margin_checks` best standing
         ones and the policy's own (`own`), in the module's order; the incumbent where none
         does or no check is given. The policy's own design is always checked, so that the
-        search never swaps a design the arm builds for one it does not."""
+        search does not swap a design the arm builds for one of the same standing and
+        flatness that it does not."""
         if self.margin is None or not incumbent.success:
             return incumbent
         case, scene = env.case, env.episode_scene
