@@ -95,10 +95,11 @@ def percent(figures: dict | None) -> str:
     return "–" if figures is None else f"{100 * figures['success_rate']:.0f} %"
 
 
-def searchers(search: int, lookahead: int) -> list[str]:
-    """The designers measured beside the policy, by name."""
-    return ([f"policy + search {search}"] if search else []) + (
-        [f"policy + lookahead {lookahead}"] if lookahead else [])
+def searchers(search: int, lookahead: int) -> dict[str, dict]:
+    """The designers measured beside the policy: name -> `searched`'s keyword arguments."""
+    named = {f"policy + search {search}": {"search": search},
+             f"policy + lookahead {lookahead}": {"lookahead": lookahead}}
+    return {name: how for name, how in named.items() if any(how.values())}
 
 
 def table(figures: dict) -> str:
@@ -147,9 +148,7 @@ def main() -> None:
     torch.set_num_threads(1)
     policy, _, task = load_policy_and_tasks(shipped_model_path())
     unit = SceneConfig().block_length
-    searches = dict(zip(searchers(args.search, args.lookahead),
-                        [{"search": k} for k in [args.search] if k]
-                        + [{"lookahead": w} for w in [args.lookahead] if w]))
+    searches = searchers(args.search, args.lookahead)
     figures = {"checkpoint": "the shipped model", "cases_per_bin": args.cases_per_bin,
                "seed": args.seed, "search": args.search, "lookahead": args.lookahead,
                "search_from_l": args.search_from, "by_blocks": {}}

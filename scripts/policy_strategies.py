@@ -27,7 +27,6 @@ from bridgecraft.commands.designing import named_designer
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design import min_blocks_or_none
 from bridgecraft.designers import run_design
-from bridgecraft.designers.policy import PolicyDesigner
 from bridgecraft.env.tasks import gap_range
 from bridgecraft.shipped import shipped_model_path
 from bridgecraft.sim.render import save_video
@@ -89,8 +88,7 @@ def main() -> None:
                         help="draw `design --lookahead W`'s designs (default 0: the policy's)")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    designer = (named_designer("policy", args.checkpoint, lookahead=args.lookahead)
-                if args.lookahead else PolicyDesigner(args.checkpoint))
+    designer = named_designer("policy", args.checkpoint, lookahead=args.lookahead)
     prefix = "lookahead" if args.lookahead else "policy"
     scene, task = SceneConfig(), TaskConfig()
     low, high = gap_range(scene, task)

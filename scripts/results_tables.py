@@ -385,20 +385,28 @@ def table_design_quality() -> str:
                           "target"], rows)
 
 
+DESIGNER_COLUMNS = ["success", "flat success", "minimal material", "robust",
+                    "design s (median)", "design s (max)"]
+
+
+def designer_rows(figures: dict) -> list[tuple[str, dict]]:
+    """`benchmarks/search_designer.py`'s rows: one per designer, by name."""
+    return [(name, row) for name, row in figures.items() if isinstance(row, dict)]
+
+
+def designer_cells(row: dict) -> list[str]:
+    """A designer's case count, then DESIGNER_COLUMNS."""
+    return [str(row["cases"]), rate(row["success_rate"]), pct(row["flat_success_rate"]),
+            pct(row["minimal_material_rate"]), pct(row["robust_rate"]),
+            f"{row['design_seconds_median']:.1f}", f"{row['design_seconds_max']:.1f}"]
+
+
 def table_search() -> str:
     """The policy alone and with design-time search, on val cases."""
     figures = load("docs/results/search_val_hard.json")
-    rows = []
-    for name, row in figures.items():
-        if not isinstance(row, dict):
-            continue
-        rows.append([name, str(row["cases"]), rate(row["success_rate"]),
-                     pct(row["flat_success_rate"]), pct(row["minimal_material_rate"]),
-                     pct(row["robust_rate"]), f"{row['design_seconds_median']:.1f}",
-                     f"{row['design_seconds_max']:.1f}"])
+    rows = [[name, *designer_cells(row)] for name, row in designer_rows(figures)]
     return rows_to_table([f"designer ({figures['split']} {figures['cases']} cases)", "cases",
-                          "success", "flat success", "minimal material", "robust",
-                          "design s (median)", "design s (max)"], rows)
+                          *DESIGNER_COLUMNS], rows)
 
 
 def table_lookahead() -> str:
@@ -408,17 +416,10 @@ def table_lookahead() -> str:
     for cases in ("hard", "all"):
         figures = load(f"docs/results/lookahead_val_{cases}.json")
         measured.add(f"iteration {figures['iteration']}, {sci(figures['env_steps'])} steps")
-        for name, row in figures.items():
-            if isinstance(row, dict):
-                rows.append([name, {"hard": "hard", "all": "whole space"}[cases],
-                             str(row["cases"]), rate(row["success_rate"]),
-                             pct(row["flat_success_rate"]), pct(row["minimal_material_rate"]),
-                             pct(row["robust_rate"]), f"{row['design_seconds_median']:.1f}",
-                             f"{row['design_seconds_max']:.1f}"])
+        kind = {"hard": "hard", "all": "whole space"}[cases]
+        rows += [[name, kind, *designer_cells(row)] for name, row in designer_rows(figures)]
     return rows_to_table([f"designer (val split; policy at {', '.join(sorted(measured))})",
-                          "cases", "count", "success", "flat success",
-                          "minimal material", "robust", "design s (median)",
-                          "design s (max)"], rows)
+                          "cases", "count", *DESIGNER_COLUMNS], rows)
 
 
 QUALITY_RUNS = "training/design_quality"

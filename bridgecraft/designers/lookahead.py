@@ -132,14 +132,15 @@ class LookaheadDesigner:
                 break  # a flat bridge: the search goes no deeper than it
             ahead = incumbent.actions[len(taken)] if len(incumbent.actions) > len(taken) else None
             best_alternative = None
-            seen = {self._outcome(env, state, ahead)} if ahead is not None else set()
+            seen = {self._outcome(env, state, ahead)[0]} if ahead is not None else set()
             for action in self._alternatives(env, state, ahead):
-                outcome = self._outcome(env, state, action)
+                outcome, after = self._outcome(env, state, action)
                 if outcome in seen:
                     continue  # the same blocks where another alternative put them
                 seen.add(outcome)
-                reached = self._rollout(env, state, taken, self.rollout_steps, standing,
-                                        first=action)
+                # Its rollout goes on from the state after it, which counts as reached.
+                reached = self._rollout(env, after, (*taken, action), self.rollout_steps - 1,
+                                        standing, count_start=True)
                 if best_alternative is None or reached.score() > best_alternative.score():
                     best_alternative = reached
             if best_alternative is not None and best_alternative.score() > incumbent.score():
@@ -188,35 +189,43 @@ class LookaheadDesigner:
         return chosen[:self.width]
 
     @staticmethod
-    def _outcome(env: BridgeEnv, state: dict, action: tuple[int, ...]) -> bytes:
-        """Where the blocks come to rest after `action` from `state`, to the millimetre."""
+    def _outcome(env: BridgeEnv, state: dict, action: tuple[int, ...]) -> tuple[bytes, dict]:
+        """Where the blocks come to rest after `action` from `state`, to the millimetre, and
+        the state after it."""
         env.set_state(state)
         env.step(np.array(action, dtype=np.int64))
-        return np.round(env.sim.data.qpos, 3).tobytes()
+        return np.round(env.sim.data.qpos, 3).tobytes(), env.get_state()
 
     def _rollout(self, env: BridgeEnv, state: dict, taken: tuple, steps: int,
-                 standing: dict[tuple, Reached], first: tuple[int, ...] | None = None) -> Reached:
-        """From `state` (reached by `taken`), `first` if given, then the policy, for `steps`
-        steps in all (or to the horizon); the best state on the way, after one step at least
-        (the state itself where the horizon is reached)."""
+                 standing: dict[tuple, Reached], count_start: bool = False) -> Reached:
+        """From `state` (reached by `taken`), the policy for `steps` steps (or to the
+        horizon); the best state on the way, `state` itself among them if `count_start` or
+        where no step is left (the empty valley of a case's start is no design)."""
         self.rollout_count += 1
         env.set_state(state)
         observation = env.current_observation()
-        best = None if env.step_count < env.task.horizon else Reached(taken, *self._judge(env))
+        best = None
+        if count_start or steps == 0 or env.step_count >= env.task.horizon:
+            best = self._reached(env, taken, standing)
         actions = list(taken)
-        for step in range(steps):
+        for _ in range(steps):
             if env.step_count >= env.task.horizon:
                 break
-            action = first if step == 0 and first is not None else tuple(
-                int(v) for v in self.policy.act(observation))
+            action = tuple(int(v) for v in self.policy.act(observation))
             observation, *_ = env.step(np.array(action, dtype=np.int64))
             actions.append(action)
-            reached = Reached(tuple(actions), *self._judge(env))
-            if reached.success:
-                standing[reached.actions] = reached
+            reached = self._reached(env, tuple(actions), standing)
             if best is None or reached.score() > best.score():
                 best = reached
         return best
+
+    @staticmethod
+    def _reached(env: BridgeEnv, actions: tuple, standing: dict[tuple, Reached]) -> Reached:
+        """The env's state, reached by `actions`, judged; kept in `standing` if it stands."""
+        reached = Reached(actions, *LookaheadDesigner._judge(env))
+        if reached.success:
+            standing[actions] = reached
+        return reached
 
     @staticmethod
     def _judge(env: BridgeEnv) -> tuple[bool, bool, float, int, float]:
