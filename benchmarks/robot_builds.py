@@ -1,13 +1,14 @@
 """Build designed bridges with the arm over random widths of the task space.
 
     .venv/bin/python benchmarks/robot_builds.py [--designer oracle|policy] [--as-designed]
-        [--count 20] [--seed 0] [--block-sizes SPEC] [--json FILE]
+        [--lookahead W] [--count 20] [--seed 0] [--block-sizes SPEC] [--json FILE]
 
 The designer (the oracle, or the shipped policy) designs each width in the design simulator;
 the arm builds the structure the design leaves standing, leaning blocks' holds on corners
 widened (`buildable_structure`), as `bridgecraft build` does. For the policy, that is the
 design `choose_policy_design` picks: its own where it tolerates the arm's placement errors,
-else a sampled one, else the oracle's (`--as-designed`: its own, unchecked). Reports, over
+else a sampled one, else the oracle's (`--as-designed`: its own, unchecked; `--lookahead W`:
+its own is the rollout search's, as `build --lookahead W` designs). Reports, over
 the widths whose design stands, the share the arm builds standing (the same ray-cast test),
 the median RRT-Connect planning time per move and the largest placement error, plus the three
 paper widths (0.10, 0.22, 0.32 m). Each build also names the first block that, put in the build's
@@ -39,6 +40,7 @@ from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design import DesignError
 from bridgecraft.design.structure import first_unsupported_block
 from bridgecraft.designers import choose_design, choose_policy_design, make_designer
+from bridgecraft.designers.lookahead import MAX_WIDTH
 from bridgecraft.designers.models import check_policy_fits
 from bridgecraft.env.tasks import gap_range
 from bridgecraft.robot.build import Builder
@@ -95,7 +97,14 @@ def main() -> None:
     parser.add_argument("--as-designed", action="store_true",
                         help="build the policy's own designs, unchecked (designers/choice.py)")
     parser.add_argument("--block-sizes", default=None, metavar="SPEC", help=BLOCK_SIZES_HELP)
+    parser.add_argument("--lookahead", type=int, default=0, metavar="W",
+                        help="the policy's designs by rollout search of width W "
+                             "(designers/lookahead.py; default 0: off)")
     args = parser.parse_args()
+    if not 0 <= args.lookahead <= MAX_WIDTH:
+        parser.error(f"--lookahead must be in [0, {MAX_WIDTH}], got {args.lookahead}")
+    if args.lookahead and args.designer != "policy":
+        parser.error(f"--lookahead applies to --designer policy only, got {args.designer}")
     if args.as_designed and args.designer != "policy":
         parser.error(f"--as-designed applies to --designer policy only, got {args.designer}")
     try:
@@ -109,7 +118,7 @@ def main() -> None:
             # The paper's blocks are the policy's default scene, as in `bridgecraft build`.
             blocks = {} if scene == SceneConfig() else {"scene": scene}
             return choose_policy_design(width, center, args.checkpoint, args.as_designed,
-                                        **blocks)
+                                        lookahead=args.lookahead, **blocks)
     else:
         def choose(width, center, scene):
             return choose_design(width, center, make_designer("oracle"), samples=0,
@@ -147,6 +156,8 @@ def main() -> None:
                     for designed, measured in r["taken_lengths"]]
     summary = {
         "designer": args.designer,
+        "checkpoint": args.checkpoint if args.designer == "policy" else None,
+        "lookahead": args.lookahead,
         "block_sizes": args.block_sizes,
         "random_widths": args.count,
         # a drawn mix the oracle has no design with

@@ -9,7 +9,9 @@ For each case of the val split (never the test cases: this is for choosing), the
 `design --lookahead W` (W > 0) each design the gap;
 reported per designer: success, flat success (deck variation under the paper's d), minimal
 material (solved with no more blocks than the oracle), `robust` (solved, passes the arm's
-margin check, `design/robustness.py`) and the median and largest design time in seconds.
+margin check, `design/robustness.py`), the median and largest design time in seconds and,
+for the lookahead, the median and largest number of rollouts per design. The JSON keeps
+each case's figures too (`designs`), so that two runs can be compared case by case.
 """
 
 from __future__ import annotations
@@ -41,7 +43,11 @@ def row(designs: list[dict]) -> dict:
             "minimal_material_rate": sum(minimal) / len(minimal) if minimal else None,
             "robust_rate": sum(d["robust"] for d in designs) / len(designs),
             "design_seconds_median": statistics.median(times),
-            "design_seconds_max": max(times)}
+            "design_seconds_max": max(times),
+            # the lookahead's cost in rollouts, which a busy machine's seconds do not show
+            **({"rollouts_median": statistics.median(d["rollouts"] for d in designs),
+                "rollouts_max": max(d["rollouts"] for d in designs)}
+               if "rollouts" in designs[0] else {})}
 
 
 def checkpoint_progress(checkpoint: Path | None) -> dict:
@@ -92,12 +98,15 @@ def main() -> None:
                 "min_blocks": least, "seconds": seconds,
                 "flat": outcome.success and outcome.roughness_m < d,
                 "robust": outcome.success and robust(outcome.instructions, scene, case.gap,
-                                                     case.center)})
+                                                     case.center),
+                **({"rollouts": designer.rollout_count}
+                   if isinstance(designer, LookaheadDesigner) else {})})
     figures = {"split": "val", "cases": args.cases, "checkpoint": str(args.checkpoint or
                "the shipped model"), **checkpoint_progress(args.checkpoint),
                **{name: row(rows) for name, rows in results.items()}}
     print(json.dumps(figures, indent=1))
     if args.json:
+        figures["designs"] = results
         args.json.write_text(json.dumps(figures, indent=1) + "\n")
 
 

@@ -153,9 +153,10 @@ def build_parser() -> argparse.ArgumentParser:
                              "K - 1 samples, seeded --seed + 1 ...), judged in the design "
                              "simulator (default 0: the deterministic design alone)")
     design.add_argument("--lookahead", type=_lookahead_width, default=0, metavar="W",
-                        help="rollout search: at each of the first steps, up to W of the "
-                             "policy's most probable actions, each followed by the policy's own "
-                             "design, judged in the design simulator (default 0: off)")
+                        help="rollout search: at each of the first steps, the policy's W "
+                             "most probable actions with distinct outcomes, each followed by "
+                             "the policy's own design, judged in the design simulator (W in "
+                             "[0, 16], 4 the measured choice; default 0: off)")
     design.add_argument("--image", type=Path, help="PNG of the final scene")
     design.add_argument("--video", type=Path, help="GIF or MP4, one frame per instruction")
     design.add_argument("--json", action="store_true", help="print one JSON object")
@@ -174,6 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="build the policy's own design even where it does not tolerate "
                             "the arm's placement errors (default: a sampled one that does, or "
                             "the oracle's)")
+    build.add_argument("--lookahead", type=_lookahead_width, default=0, metavar="W",
+                       help="the policy's design by rollout search, as `design --lookahead W` "
+                            "(W in [0, 16]; default 0: off)")
     build.add_argument("--seed", type=_seed, default=0,
                        help="seed of the design episode and of the arm's errors (default 0)")
     build.add_argument("--image", type=Path, help="PNG of the built bridge")
@@ -316,7 +320,7 @@ def _build(args) -> int:
 
     result = build(args.width, args.center, args.designer, args.checkpoint, args.blueprint,
                    args.as_designed, args.seed, image=args.image, video=args.video,
-                   scene=_blocks_scene(args))
+                   scene=_blocks_scene(args), lookahead=args.lookahead)
     print(json.dumps(result.to_dict()) if args.json else _build_line(args.width, result.report))
     return 0 if result.success else 1
 

@@ -390,8 +390,10 @@ DESIGNER_COLUMNS = ["success", "flat success", "minimal material", "robust",
 
 
 def designer_rows(figures: dict) -> list[tuple[str, dict]]:
-    """`benchmarks/search_designer.py`'s rows: one per designer, by name."""
-    return [(name, row) for name, row in figures.items() if isinstance(row, dict)]
+    """`benchmarks/search_designer.py`'s rows: one per designer, by name (its per-case
+    `designs` are not a row)."""
+    return [(name, row) for name, row in figures.items()
+            if isinstance(row, dict) and "success_rate" in row]
 
 
 def designer_cells(row: dict) -> list[str]:

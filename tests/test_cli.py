@@ -88,16 +88,25 @@ def test_build_passes_the_policy_and_the_flag_to_the_choice(monkeypatch, capsys)
 
     seen = []
 
-    def choose(width, center, checkpoint, as_designed, seed):
-        seen.append((width, center, checkpoint, as_designed, seed))
+    def choose(width, center, checkpoint, as_designed, seed, lookahead=0):
+        seen.append((width, center, checkpoint, as_designed, seed, lookahead))
         raise ValueError("stop here")  # reported as bad input, before any build
 
     monkeypatch.setattr(design_choice, "choose_policy_design", choose)
-    for flags, as_designed in (([], False), (["--as-designed"], True)):
+    for flags, as_designed, lookahead in (([], False, 0), (["--as-designed"], True, 0),
+                                          (["--lookahead", "4", "--as-designed"], True, 4)):
         assert main(["build", "--width", "0.2", "--center", "0.01", "--seed", "3",
                      *flags]) == 2
-        assert seen.pop() == (0.2, 0.01, policy.shipped_model_path(), as_designed, 3)
+        assert seen.pop() == (0.2, 0.01, policy.shipped_model_path(), as_designed, 3,
+                              lookahead)
     assert "stop here" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flags, given", [(["--designer", "oracle"], "--designer oracle"),
+                                          (["--blueprint", "plan.json"], "--blueprint")])
+def test_build_lookahead_searches_the_policy_only(flags, given, capsys):
+    assert main(["build", "--width", "0.2", "--lookahead", "4", *flags]) == 2
+    assert f"--lookahead applies to --designer policy only, got {given}" in capsys.readouterr().err
 
 
 def test_bad_path_writes_nothing(tmp_path):

@@ -34,6 +34,53 @@ def test_top_actions_are_the_most_probable_with_the_drop_height_the_policys():
     assert top_actions(dist, 5, VARIED_BINS)[4] == (1, 0, 1, 0)  # 0.3 * 0.5 * 0.6 = 0.09
 
 
+def test_interchangeable_blocks_rank_as_one_by_their_summed_probability():
+    # Three staged blocks of one length share 0.6; alone, each is below block 3's 0.4.
+    dist = distribution([0.2, 0.2, 0.2, 0.4], [0.9, 0.1], [1.0], [1.0])
+    assert top_actions(dist, 2, VARIED_BINS)[0][0] == 3
+    grouped = top_actions(dist, 4, VARIED_BINS, [[0, 1, 2], [3]])
+    # The group, played by its first member (the policy's argmax), then block 3, each at
+    # its best y first: 0.6 * 0.9, 0.4 * 0.9, 0.6 * 0.1, 0.4 * 0.1.
+    assert grouped == [(0, 0, 0, 0), (3, 0, 0, 0), (0, 1, 0, 0), (3, 1, 0, 0)]
+    # Objects in no group (a cliff's token) are never proposed.
+    assert {a[0] for a in top_actions(dist, 8, VARIED_BINS, [[1, 2]])} == {1}
+    # A group is played by its most probable member, the first among equals.
+    uneven = distribution([0.1, 0.3, 0.2, 0.4], [1.0], [1.0], [1.0])
+    assert top_actions(uneven, 1, VARIED_BINS, [[0, 1, 2], [3]]) == [(1, 0, 0, 0)]
+
+
+def test_the_width_counts_kinds_of_block_not_staged_copies():
+    env = BridgeEnv()
+    env.reset(seed=0, options={"gap": 0.30, "center": 0.0})
+    search = LookaheadDesigner(PolicyDesigner(), width=8)
+    search.policy.start(env)
+    alternatives = search._alternatives(env, env.get_state(), None)
+    # Seven staged blocks of one length are one kind: the 16 most probable actions differ in
+    # where the block goes, not in which copy of it.
+    assert len(alternatives) == 16 and {a[0] for a in alternatives} == {0}
+    # The incumbent's next action is left out whichever staged copy it names.
+    ahead = (3, *alternatives[0][1:])
+    assert search._alternatives(env, env.get_state(), ahead) == alternatives[1:]
+    env.close()
+
+
+def test_each_step_rolls_out_width_alternatives_with_distinct_outcomes(monkeypatch):
+    search = LookaheadDesigner(PolicyDesigner(), width=3, depth=1)
+    first_actions = []
+    rollout = LookaheadDesigner._rollout
+
+    def counted(self, env, state, taken, steps, standing, count_start=False):
+        if taken:  # an alternative's rollout (the first, of the policy's own design, has none)
+            first_actions.append(taken[0])
+        return rollout(self, env, state, taken, steps, standing, count_start)
+
+    monkeypatch.setattr(LookaheadDesigner, "_rollout", counted)
+    run_design(0.30, search)
+    # One step deep: the policy's own design, then exactly `width` alternatives, each a
+    # different first action.
+    assert search.rollout_count == 1 + 3 and len(set(first_actions)) == 3
+
+
 @pytest.mark.parametrize("gap", [0.10, 0.22])
 def test_the_played_design_is_the_chosen_one_and_no_worse_than_the_policys(gap):
     alone = run_design(gap, PolicyDesigner())
@@ -86,3 +133,16 @@ def test_bad_lookahead_is_one_line(args, message, capsys):
     assert main(["design", "--width", "0.22", *args]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("command", ["design", "build"])
+def test_the_help_states_the_widths_range(command):
+    import argparse
+
+    from bridgecraft.cli import build_parser
+    from bridgecraft.designers.lookahead import MAX_WIDTH
+
+    commands = next(a for a in build_parser()._actions
+                    if isinstance(a, argparse._SubParsersAction))
+    helps = {a.dest: a.help for a in commands.choices[command]._actions}
+    assert f"W in [0, {MAX_WIDTH}]" in helps["lookahead"]

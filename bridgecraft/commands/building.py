@@ -46,9 +46,10 @@ class BuildResult:
 
 def choose_for_arm(width: float, center: float, designer: str, checkpoint: Path | None = None,
                    as_designed: bool = False, seed: int = 0,
-                   scene: SceneConfig | None = None) -> ChosenDesign:
-    """The design the arm builds: the policy's own unless it does not tolerate the arm's
-    placement errors (bridgecraft/designers/choice.py); other designers' as designed."""
+                   scene: SceneConfig | None = None, lookahead: int = 0) -> ChosenDesign:
+    """The design the arm builds: the policy's own (with `lookahead` W > 0, its rollout
+    search's) unless it does not tolerate the arm's placement errors
+    (bridgecraft/designers/choice.py); other designers' as designed."""
     scene = scene if scene is not None else SceneConfig()
     if designer != "policy":
         return choose_design(width, center, make_designer(designer), samples=0, seed=seed,
@@ -56,6 +57,8 @@ def choose_for_arm(width: float, center: float, designer: str, checkpoint: Path 
     # Looked up at call time, so that a test can stand in for the choice; the paper's
     # blocks are its default scene.
     blocks = {} if scene == SceneConfig() else {"scene": scene}
+    if lookahead:
+        blocks["lookahead"] = lookahead
     return design_choice.choose_policy_design(width, center, policy_checkpoint(checkpoint),
                                               as_designed, seed, **blocks)
 
@@ -79,7 +82,8 @@ def check_arm_blocks(scene: SceneConfig, structure: list[Instruction]) -> None:
 def build(width: float, center: float = 0.0, designer: str | None = "policy",
           checkpoint: Path | None = None, blueprint: Path | None = None,
           as_designed: bool = False, seed: int = 0, image: Path | None = None,
-          video: Path | None = None, scene: SceneConfig | None = None) -> BuildResult:
+          video: Path | None = None, scene: SceneConfig | None = None,
+          lookahead: int = 0) -> BuildResult:
     """The arm builds the blueprint file (matched to the blocks of `scene`, default the
     paper's), or else the design chosen for it (`designer` None: the default for the blocks);
     the pictures are written where asked (paths and flags checked first, so that bad input
@@ -89,10 +93,15 @@ def build(width: float, center: float = 0.0, designer: str | None = "policy",
     check_picture_paths(image, video)
     scene = scene if scene is not None else SceneConfig()
     if blueprint is None:
+        if lookahead and designer is None:
+            designer = "policy"  # the search searches the policy's designs, as in `design`
         designer = designer_name(designer, scene, checkpoint)
     if as_designed and (blueprint is not None or designer != "policy"):
         given = "--blueprint" if blueprint is not None else f"--designer {designer}"
         raise ValueError(f"--as-designed applies to --designer policy only, got {given}")
+    if lookahead and (blueprint is not None or designer != "policy"):
+        given = "--blueprint" if blueprint is not None else f"--designer {designer}"
+        raise ValueError(f"--lookahead applies to --designer policy only, got {given}")
     # A valley that no designer could bridge is refused for a file's blueprint too: one rule
     # for --center and --width throughout.
     check_valley(width, center, TaskConfig())
@@ -104,7 +113,8 @@ def build(width: float, center: float = 0.0, designer: str | None = "policy",
         # blocks already placed are design steps, not construction steps).
         structure = buildable_structure(instructions, scene, width, center)
     else:
-        choice = choose_for_arm(width, center, designer, checkpoint, as_designed, seed, scene)
+        choice = choose_for_arm(width, center, designer, checkpoint, as_designed, seed, scene,
+                                lookahead)
         instructions, structure = choice.outcome.instructions, choice.structure
     check_arm_blocks(scene, structure)
     builder = Builder(scene, width, center, seed=seed, record=bool(image or video))

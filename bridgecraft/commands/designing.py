@@ -46,7 +46,8 @@ def named_designer(name: str, checkpoint: Path | None = None, stochastic: bool =
     `search` K > 0, the best of the policy's deterministic design and K - 1 stochastic ones
     (sampled with seeds seed + 1 ... seed + K - 1), the arm's margin check among the criteria
     (`designers/search.py`). With `lookahead` W > 0, the rollout search over up to W of the
-    deterministic policy's most probable actions per step (`designers/lookahead.py`)."""
+    deterministic policy's most probable actions with distinct outcomes per step
+    (`designers/lookahead.py`)."""
     for flag, value in (("--search", search), ("--lookahead", lookahead)):
         if value and (name != "policy" or stochastic):
             given = "--stochastic" if name == "policy" else f"--designer {name}"

@@ -86,12 +86,18 @@ def make_design(width: float, center: float, designer: Designer, source: str = "
 
 def choose_policy_design(width: float, center: float, checkpoint: str | Path,
                          as_designed: bool = False, seed: int = 0,
-                         scene: SceneConfig | None = None) -> ChosenDesign:
-    """`choose_design` for the policy of `checkpoint`: its deterministic design, else the best
-    of its stochastic ones, else the oracle's; or, `as_designed`, its deterministic design."""
+                         scene: SceneConfig | None = None, lookahead: int = 0) -> ChosenDesign:
+    """`choose_design` for the policy of `checkpoint`: its deterministic design (with
+    `lookahead` W > 0, the rollout search's over it, `designers/lookahead.py`), else the best
+    of its stochastic ones, else the oracle's; or, `as_designed`, that first design."""
     from bridgecraft.designers.policy import PolicyDesigner  # torch only where a policy is used
 
     own = PolicyDesigner(checkpoint)
+    if lookahead:
+        from bridgecraft.design.robustness import robust
+        from bridgecraft.designers.lookahead import LookaheadDesigner
+
+        own = LookaheadDesigner(own, width=lookahead, margin=robust)
     if as_designed:
         return choose_design(width, center, own, samples=0, seed=seed, scene=scene)
     return choose_design(width, center, own, seed=seed, scene=scene, fallback=OracleDesigner(),

@@ -2,13 +2,12 @@
 
 `LookaheadDesigner` improves a deterministic policy by rollout (one step of policy
 iteration, done at design time in the teleport simulator). At each of a design's first
-`depth` steps it tries the distinct actions among the policy's 2 x `width` most probable
-there (at most `width`, one per distinct outcome), follows each with the policy's own design
-for `rollout_steps` steps, and scores every state so reached. Staged blocks of one length
-share a placement's probability, so on the paper's blocks few of those actions are distinct
-(3 of `width` 8 at the start of a 0.30 m design with the shipped model). The best design
-found (the incumbent) is kept and its next step is taken; where the incumbent ends at the
-current state, the step of the alternative whose rollout reached the best state is taken.
+`depth` steps it tries the `width` most probable actions of the policy there that lead
+to distinct outcomes, counting the staged blocks of one length as one block (they are
+interchangeable), follows each with the policy's own design for `rollout_steps` steps, and
+scores every state so reached. The best design found (the incumbent) is kept and its next
+step is taken; where the incumbent ends at the current state, the step of the alternative
+whose rollout reached the best state is taken.
 The design returned is never worse, by the score, than the policy's own.
 
 A design may end at any step (a blueprint is its instructions up to there): the episodes of
@@ -36,10 +35,10 @@ from bridgecraft.env import BridgeEnv
 
 MAX_WIDTH = 16  # alternatives per step; each costs a rollout
 HORIZON = 30  # the paper's T: no design is longer
-# Width 8, depth 12 and 10-step rollouts design in under 6 s on 2 cores; twice the width or
-# the rollouts gained one of 30 val hard cases (docs/results/design_quality.md, "Lookahead
-# search").
-DEFAULT_WIDTH, DEFAULT_DEPTH, DEFAULT_ROLLOUT_STEPS = 8, 12, 10
+# Width 4, depth 12 and 10-step rollouts design in under 5 s on 2 cores; width 8 solved no
+# more of 30 val hard cases for twice the rollouts, width 2 fewer (docs/results/
+# design_quality.md, "Lookahead search").
+DEFAULT_WIDTH, DEFAULT_DEPTH, DEFAULT_ROLLOUT_STEPS = 4, 12, 10
 # The alternatives vary the block, y and the angle; the drop height z stays the policy's
 # choice. Its distribution is the flattest (about 50 of its 61 bins likely) and it changes
 # little: the teleport lifts a block clear of what is below, and it settles.
@@ -68,20 +67,37 @@ class Reached:
                 self.roughness_m < LEVEL_WITHIN, -len(self.actions))
 
 
-def top_actions(distribution, count: int, varied: tuple[bool, ...]) -> list[tuple[int, ...]]:
+def top_actions(distribution, count: int, varied: tuple[bool, ...],
+                groups: list[list[int]] | None = None) -> list[tuple[int, ...]]:
     """The `count` most probable actions (block, y, z, angle) of a factored distribution over
     one observation, most probable first, where the bins of `varied` factors (y, z, angle)
-    range over their values and the others are at their most probable value."""
+    range over their values and the others are at their most probable value.
+
+    `groups` (default: each object alone; objects in none are left out) are sets of
+    interchangeable blocks, such as staged blocks of one length: a group ranks by its members'
+    summed probability and is played by its most probable member, the one the deterministic
+    policy picks. Ranked one by one, seven staged blocks sharing a placement's probability
+    would fill the count with one placement. Where the bins depend on the block, a group's
+    bins are its representative's: exact for members with identical tokens, as staged
+    blocks of one length have."""
     object_log_probs = distribution.object_log_probs[0].numpy()
+    if groups is None:
+        groups = [[block] for block in range(len(object_log_probs))]
+    classes = []
+    for members in groups:
+        log_probs = object_log_probs[members]
+        # Ties go to the first member, as the policy's argmax does.
+        classes.append((float(np.logaddexp.reduce(log_probs)), int(members[np.argmax(log_probs)])))
+    classes.sort(key=lambda item: -item[0])
     ranked = []
-    for block in np.argsort(-object_log_probs)[:count]:
+    for class_log_prob, block in classes[:count]:
         per_bin = [log_probs[0, 0 if log_probs.shape[1] == 1 else block].numpy()
                    for log_probs in distribution.bin_log_probs]
         # The count best joint actions use only each factor's count best values.
         options = [np.argsort(-lp)[:count if vary else 1] for lp, vary in zip(per_bin, varied)]
         for bins in itertools.product(*options):
-            log_prob = object_log_probs[block] + sum(lp[b] for lp, b in zip(per_bin, bins))
-            ranked.append((float(log_prob), (int(block), *(int(b) for b in bins))))
+            log_prob = class_log_prob + sum(lp[b] for lp, b in zip(per_bin, bins))
+            ranked.append((float(log_prob), (block, *(int(b) for b in bins))))
     ranked.sort(key=lambda item: -item[0])
     return [action for _, action in ranked[:count]]
 
@@ -133,11 +149,15 @@ class LookaheadDesigner:
             ahead = incumbent.actions[len(taken)] if len(incumbent.actions) > len(taken) else None
             best_alternative = None
             seen = {self._outcome(env, state, ahead)[0]} if ahead is not None else set()
+            rolled_out = 0
             for action in self._alternatives(env, state, ahead):
+                if rolled_out == self.width:
+                    break
                 outcome, after = self._outcome(env, state, action)
                 if outcome in seen:
                     continue  # the same blocks where another alternative put them
                 seen.add(outcome)
+                rolled_out += 1
                 # Its rollout goes on from the state after it, which counts as reached.
                 reached = self._rollout(env, after, (*taken, action), self.rollout_steps - 1,
                                         standing, count_start=True)
@@ -164,29 +184,27 @@ class LookaheadDesigner:
 
     def _alternatives(self, env: BridgeEnv, state: dict,
                       ahead: tuple[int, ...] | None) -> list[tuple[int, ...]]:
-        """The distinct actions among the policy's 2 x width most probable from `state`, at
-        most width: `ahead` (the incumbent's next action, whose continuation is known) left
-        out, and of blocks still in staging one per length (those are interchangeable)."""
+        """The policy's 2 x width most probable actions from `state`, each kind of block
+        (a placed block, or the staged blocks of one length: those are interchangeable)
+        counted once and played by its most probable member, with `ahead` (the incumbent's
+        next action, whose continuation is known) left out; `start` rolls out the first
+        width of them with distinct outcomes."""
         env.set_state(state)
         observation = torch.from_numpy(env.current_observation()).unsqueeze(0)
         with torch.no_grad():
             distribution = self.policy.policy(observation)[0]
         lengths, placed = env.episode_scene.lengths, env.sim.active
-
-        def same_as(action):
-            block = action[0]
-            return (block if placed[block] else ("staged", lengths[block]), *action[1:])
-
-        seen = set() if ahead is None else {same_as(ahead)}
-        chosen = []
-        for action in top_actions(distribution, 2 * self.width, VARIED_BINS):
-            if action[0] >= env.blocks_available:
-                continue  # a cliff's token, or a block outside the episode's budget
-            key = same_as(action)
-            if key not in seen:
-                seen.add(key)
-                chosen.append(action)
-        return chosen[:self.width]
+        kinds: dict = {}
+        for block in range(env.blocks_available):  # no cliff token, nothing past the budget
+            kind = block if placed[block] else ("staged", lengths[block])
+            kinds.setdefault(kind, []).append(block)
+        ranked = top_actions(distribution, 2 * self.width, VARIED_BINS, list(kinds.values()))
+        if ahead is None:
+            return ranked
+        # `ahead` may name another staged block of its kind than the group's representative.
+        kind_of = {block: kind for kind, members in kinds.items() for block in members}
+        ahead_key = (kind_of.get(ahead[0]), *ahead[1:])
+        return [a for a in ranked if (kind_of[a[0]], *a[1:]) != ahead_key]
 
     @staticmethod
     def _outcome(env: BridgeEnv, state: dict, action: tuple[int, ...]) -> tuple[bytes, dict]:
