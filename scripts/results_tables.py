@@ -437,9 +437,17 @@ def quality_change(config: dict) -> str:
 
     preset = TrainConfig.from_dict(json.loads((ROOT / QUALITY_PRESET).read_text())).to_dict()
     run = TrainConfig.from_dict(config).to_dict()
-    changed = [key for key in sorted(run) if key not in TRIAL_BOOKKEEPING
-               and run[key] != preset[key]]
-    return ", ".join(f"{key} {json.dumps(run[key])}" for key in changed) or "the preset"
+    changed = []
+    for key in sorted(run):
+        if key in TRIAL_BOOKKEEPING or run[key] == preset[key]:
+            continue
+        if isinstance(run[key], dict) and isinstance(preset[key], dict):
+            # A nested config (the task): the fields it changes, not all of it.
+            changed += [(field, run[key][field]) for field in sorted(run[key])
+                        if run[key][field] != preset[key].get(field)]
+        else:
+            changed.append((key, run[key]))
+    return ", ".join(f"{key} {json.dumps(value)}" for key, value in changed) or "the preset"
 
 
 def table_quality_rows() -> str:

@@ -28,3 +28,13 @@ def test_rendering_is_idempotent_and_check_sees_a_stale_table():
     assert module.render(once, cache) == once
     stale = once.replace("0.873 ± 0.058", "0.999 ± 0.000")
     assert stale != once and module.render(stale, cache) == once
+
+
+def test_a_runs_change_from_the_preset_names_the_task_fields_it_changes():
+    import json
+
+    module = load_script()
+    config = json.loads((ROOT / "configs" / "design_quality_noise.json").read_text())
+    assert module.quality_change(config) == "placement_noise_deg 1.0, placement_noise_m 0.002"
+    preset = json.loads((ROOT / "configs" / "design_quality.json").read_text())
+    assert module.quality_change(preset) == "the preset"
