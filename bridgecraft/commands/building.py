@@ -55,12 +55,12 @@ def choose_for_arm(width: float, center: float, designer: str, checkpoint: Path 
         return choose_design(width, center, make_designer(designer), samples=0, seed=seed,
                              scene=scene)
     # Looked up at call time, so that a test can stand in for the choice; the paper's
-    # blocks are its default scene.
-    blocks = {} if scene == SceneConfig() else {"scene": scene}
+    # blocks are its default scene, and no search its default designer.
+    options = {} if scene == SceneConfig() else {"scene": scene}
     if lookahead:
-        blocks["lookahead"] = lookahead
+        options["lookahead"] = lookahead
     return design_choice.choose_policy_design(width, center, policy_checkpoint(checkpoint),
-                                              as_designed, seed, **blocks)
+                                              as_designed, seed, **options)
 
 
 def check_arm_blocks(scene: SceneConfig, structure: list[Instruction]) -> None:
