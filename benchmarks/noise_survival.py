@@ -10,7 +10,8 @@ only teach margin for the arm if the noise brings down the designs that lack it.
 val case (never the test cases) the designer of `bridgecraft design --lookahead W` (W = 0:
 the deterministic policy) designs the gap; each design that stands is judged by the arm's
 margin check (`design/robustness.py: robust`) and replayed, action for action, in the
-teleport with each noise level, `--seeds` times (the noise drawn from the episode's seed).
+training env with each noise level, `--seeds` times (the noise drawn from the episode's
+seed).
 Reported per noise level: the share of replays still standing (the ray test), for the
 designs that pass the margin check and for those that fail it. Where both shares are high,
 that noise gives no signal against what the margin check fails. Also, per group, the median
@@ -28,41 +29,23 @@ from pathlib import Path
 
 import numpy as np
 
+from bridgecraft.blueprint import Instruction
 from bridgecraft.commands.designing import named_designer
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design.robustness import robust, support_margins
 from bridgecraft.designers import run_design
-from bridgecraft.designers.lookahead import LookaheadDesigner
 from bridgecraft.env import BridgeEnv
 from bridgecraft.env.tasks import case_set
+from bridgecraft.sim.replay import replay
 
 
-class RecordingPolicy:
-    """The deterministic policy, keeping the actions of its last design."""
-
-    def __init__(self, designer):
-        self.designer, self.name, self.actions = designer, designer.name, []
-
-    @property
-    def observes_sizes(self) -> bool:
-        return self.designer.observes_sizes
-
-    def start(self, env: BridgeEnv) -> None:
-        self.designer.start(env)
-        self.actions = []
-
-    def act(self, observation):
-        action = self.designer.act(observation)
-        if action is not None:
-            self.actions.append(np.asarray(action, dtype=np.int64))
-        return action
-
-
-def standing_share(actions: list[np.ndarray], gap: float, center: float, task: TaskConfig,
-                   seeds: int) -> float:
-    """The share of `seeds` noisy replays of `actions` that end standing."""
+def standing_share(instructions: list[Instruction], gap: float, center: float,
+                   task: TaskConfig, seeds: int) -> float:
+    """The share of `seeds` noisy replays of `instructions`, as the training env plays them
+    (its noise drawn from each episode's seed), that end standing."""
     env = BridgeEnv(task=task)
     try:
+        actions = [env.encode(instruction) for instruction in instructions]
         standing = 0
         for seed in range(seeds):
             env.reset(seed=seed, options={"gap": gap, "center": center})
@@ -74,18 +57,12 @@ def standing_share(actions: list[np.ndarray], gap: float, center: float, task: T
         env.close()
 
 
-def least_support_margin(actions: list[np.ndarray], gap: float, center: float) -> float | None:
-    """The smallest `support_margins` of the design's lying blocks, in the noise-free teleport
+def least_support_margin(instructions: list[Instruction], scene: SceneConfig, gap: float,
+                         center: float) -> float | None:
+    """The smallest `support_margins` of the design's lying blocks, replayed without noise
     (None: no block lies on a support)."""
-    env = BridgeEnv()
-    try:
-        env.reset(seed=0, options={"gap": gap, "center": center})
-        for action in actions:
-            env.step(action)
-        margins = support_margins(env.sim)
-        return min(margins.values()) if margins else None
-    finally:
-        env.close()
+    margins = support_margins(replay(instructions, scene, gap, center).sim)
+    return min(margins.values()) if margins else None
 
 
 def main() -> None:
@@ -104,21 +81,19 @@ def main() -> None:
     args = parser.parse_args()
     scene, task = SceneConfig(), TaskConfig()
     designer = named_designer("policy", args.checkpoint, lookahead=args.lookahead)
-    recorder = None if isinstance(designer, LookaheadDesigner) else RecordingPolicy(designer)
     designs = []
     for case in case_set(args.episodes, 0, scene, task, args.cases, split="val"):
-        outcome = run_design(case.gap, recorder or designer, center=case.center)
+        outcome = run_design(case.gap, designer, center=case.center)
         if not outcome.success:
             continue
-        actions = (recorder.actions if recorder else
-                   [np.array(a, dtype=np.int64) for a in designer.chosen.actions])
-        row = {"gap": case.gap, "center": case.center, "blocks": outcome.blocks_used,
+        instructions, gap, center = outcome.instructions, case.gap, case.center
+        row = {"gap": gap, "center": center, "blocks": outcome.blocks_used,
                "flat": outcome.roughness_m < task.flat_tolerance,
-               "robust": robust(outcome.instructions, scene, case.gap, case.center),
-               "least_support_margin_m": least_support_margin(actions, case.gap, case.center)}
+               "robust": robust(instructions, scene, gap, center),
+               "least_support_margin_m": least_support_margin(instructions, scene, gap, center)}
         for mm in args.noise_mm:
             noisy = replace(task, placement_noise_m=mm / 1000, placement_noise_deg=args.noise_deg)
-            row[f"standing_{mm:g}mm"] = standing_share(actions, case.gap, case.center, noisy,
+            row[f"standing_{mm:g}mm"] = standing_share(instructions, gap, center, noisy,
                                                        args.seeds)
         designs.append(row)
     summary = {"split": "val", "cases": args.cases, "episodes": args.episodes,

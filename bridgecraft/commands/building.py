@@ -96,12 +96,10 @@ def build(width: float, center: float = 0.0, designer: str | None = "policy",
         if lookahead and designer is None:
             designer = "policy"  # the search searches the policy's designs, as in `design`
         designer = designer_name(designer, scene, checkpoint)
-    if as_designed and (blueprint is not None or designer != "policy"):
-        given = "--blueprint" if blueprint is not None else f"--designer {designer}"
-        raise ValueError(f"--as-designed applies to --designer policy only, got {given}")
-    if lookahead and (blueprint is not None or designer != "policy"):
-        given = "--blueprint" if blueprint is not None else f"--designer {designer}"
-        raise ValueError(f"--lookahead applies to --designer policy only, got {given}")
+    for flag, value in (("--as-designed", as_designed), ("--lookahead", lookahead)):
+        if value and (blueprint is not None or designer != "policy"):
+            given = "--blueprint" if blueprint is not None else f"--designer {designer}"
+            raise ValueError(f"{flag} applies to --designer policy only, got {given}")
     # A valley that no designer could bridge is refused for a file's blueprint too: one rule
     # for --center and --width throughout.
     check_valley(width, center, TaskConfig())
