@@ -33,7 +33,7 @@ from bridgecraft.blueprint import Instruction
 from bridgecraft.commands.designing import named_designer
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design.robustness import robust, support_margins
-from bridgecraft.designers import run_design
+from bridgecraft.designers import standing_designs
 from bridgecraft.env import BridgeEnv
 from bridgecraft.env.tasks import case_set
 from bridgecraft.sim.replay import replay
@@ -82,10 +82,8 @@ def main() -> None:
     scene, task = SceneConfig(), TaskConfig()
     designer = named_designer("policy", args.checkpoint, lookahead=args.lookahead)
     designs = []
-    for case in case_set(args.episodes, 0, scene, task, args.cases, split="val"):
-        outcome = run_design(case.gap, designer, center=case.center)
-        if not outcome.success:
-            continue
+    cases = case_set(args.episodes, 0, scene, task, args.cases, split="val")
+    for case, outcome in standing_designs(designer, cases):
         instructions, gap, center = outcome.instructions, case.gap, case.center
         row = {"gap": gap, "center": center, "blocks": outcome.blocks_used,
                "flat": outcome.roughness_m < task.flat_tolerance,

@@ -216,13 +216,15 @@ class ActionGrid:
 
 
 # The TaskConfig fields that shape training but not the paper's MDP: the reward's weights
-# (with our training-only terms), the block budget and the placement noise. A training run
-# branched from another's snapshot may change them (the restored episodes do not depend on
-# them), and every evaluation resets them (`paper_mdp`).
+# (with our training-only terms), the sealed deck and support margin, the block budget and
+# the placement noise. A training run branched from another's snapshot may change them
+# (the restored episodes do not depend on them), and every evaluation resets them
+# (`paper_mdp`).
 REWARD_FIELDS = ("c_cons", "c_succ", "c_flat", "c_mat", "flat_tolerance",
                  "c_level", "level_tolerance", "c_flat_shaped", "flat_shaped_scale")
 PLACEMENT_NOISE_FIELDS = ("placement_noise_m", "placement_noise_deg")
-TRAINING_ONLY_FIELDS = (*REWARD_FIELDS, "block_budget_prob", *PLACEMENT_NOISE_FIELDS)
+TRAINING_ONLY_FIELDS = (*REWARD_FIELDS, "sealed_deck", "support_margin_m",
+                        "block_budget_prob", *PLACEMENT_NOISE_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -230,8 +232,8 @@ class TaskConfig:
     """The MDP: gap sampling, horizon, reward and the discrete action grid.
 
     Defaults are the paper's (appendix table) where it gives them. The action grid is ours:
-    5 mm in y and z so that decks laid 12 bins apart abut exactly, and 15 degree steps that
-    contain 0 and +-90 degrees exactly.
+    5 mm in y and z so that decks laid 24 bins (one block length) apart abut exactly, and
+    15 degree steps that contain 0 and +-90 degrees exactly.
     """
 
     # Gap g between the inner cliff edges, in units of block_length.
@@ -269,6 +271,18 @@ class TaskConfig:
     placement_noise_m: float = 0.0
     placement_noise_deg: float = 0.0
 
+    # A sealed deck (ours, training only): a step succeeds only if rays cast
+    # SceneConfig.crack_width apart also pass (`BridgeSim.is_sealed`), which fails every
+    # crack in the deck wider than that. The paper's rays, a centimetre apart, pass decks
+    # laid with gaps of up to a centimetre between them wherever no ray falls in one; the
+    # arm's decks abut.
+    sealed_deck: bool = False
+    # A supported deck (ours, training only; 0: off): a step succeeds only if every block
+    # lying in the valley has its centre of mass this far (m) inside the contacts that hold
+    # it up (`design.robustness.support_margins`). The teleport keeps a deck that hangs on a
+    # neighbour's end face or balances a millimetre inside an edge; the arm's tips.
+    support_margin_m: float = 0.0
+
     # A training curriculum of ours, not the paper's (0: its MDP): with this probability an
     # episode offers only as many blocks as the oracle's design for its gap needs; the others
     # stay in staging, marked unavailable in the observation. It makes designs that need
@@ -301,6 +315,9 @@ class TaskConfig:
         if not 0.0 <= self.block_budget_prob <= 1.0:
             raise ValueError("TaskConfig.block_budget_prob must be in [0, 1], got "
                              f"{self.block_budget_prob}")
+        if not isinstance(self.sealed_deck, (bool, np.bool_)):
+            raise ValueError(f"TaskConfig.sealed_deck must be true or false, got "
+                             f"{self.sealed_deck!r}")
         if self.horizon < 1:
             raise ValueError(f"TaskConfig.horizon must be >= 1, got {self.horizon}")
         if self.center_shift < 0:
@@ -324,6 +341,7 @@ _TRAINING_SIGNAL_RANGES = (
     ("flat_shaped_scale", 0.0, 1.0, True),
     ("placement_noise_m", 0.0, 0.05, False),
     ("placement_noise_deg", 0.0, 15.0, False),
+    ("support_margin_m", 0.0, 0.06, False),  # 6 cm: half a block, as far in as a centre gets
 )
 
 

@@ -411,17 +411,29 @@ def table_search() -> str:
                           *DESIGNER_COLUMNS], rows)
 
 
+# The design-quality runs' policies alone and with lookahead (`benchmarks/search_designer.py
+# --lookahead W`): the JSON of each on val hard and whole-space cases.
+LOOKAHEAD_FILES = ("docs/results/lookahead_val_{cases}.json",
+                   "docs/results/lookahead_sealed_b100_val_{cases}.json")
+
+
 def table_lookahead() -> str:
-    """The design-quality run's policy alone and with lookahead, on val hard and whole-space
-    cases (`benchmarks/search_designer.py --lookahead W`)."""
-    rows, measured = [], set()
-    for cases in ("hard", "all"):
-        figures = load(f"docs/results/lookahead_val_{cases}.json")
-        measured.add(f"iteration {figures['iteration']}, {sci(figures['env_steps'])} steps")
-        kind = {"hard": "hard", "all": "whole space"}[cases]
-        rows += [[name, kind, *designer_cells(row)] for name, row in designer_rows(figures)]
-    return rows_to_table([f"designer (val split; policy at {', '.join(sorted(measured))})",
-                          "cases", "count", *DESIGNER_COLUMNS], rows)
+    """The design-quality runs' policies alone and with lookahead, on val hard and
+    whole-space cases."""
+    rows = []
+    for pattern in LOOKAHEAD_FILES:
+        for cases in ("hard", "all"):
+            path = pattern.format(cases=cases)
+            if not (ROOT / path).exists():
+                continue
+            figures = load(path)
+            run = Path(figures["checkpoint"]).parent.name
+            policy = f"{run}, iteration {figures['iteration']} ({sci(figures['env_steps'])})"
+            kind = {"hard": "hard", "all": "whole space"}[cases]
+            rows += [[policy, name, kind, *designer_cells(row)]
+                     for name, row in designer_rows(figures)]
+    return rows_to_table(["policy (steps)", "designer", "val cases", "count",
+                          *DESIGNER_COLUMNS], rows)
 
 
 QUALITY_RUNS = "training/design_quality"
@@ -452,17 +464,28 @@ def quality_change(config: dict) -> str:
 
 def table_quality_rows() -> str:
     """Issue 47's ablation rows: every design-quality run's periodic evaluation (val hard
-    cases) every QUALITY_STEP iterations and at its latest, with training success and p."""
+    cases) every QUALITY_STEP iterations and at its latest, with training success and p. A
+    run branched from another's snapshot shows its own iterations only (the rows before are
+    its parent's)."""
     rows = []
     for run_dir in sorted(path.parent for path in (ROOT / QUALITY_RUNS).glob("*/progress.csv")):
         config = json.loads((run_dir / "config.json").read_text())
         with (run_dir / "progress.csv").open() as handle:
             progress = list(csv.DictReader(handle))
-        evaluated = [r for r in progress if r.get("eval_hard_success")]
+        change = quality_change(config)
+        start = 0
+        if (run_dir / "branched_from.json").exists():
+            parent = json.loads((run_dir / "branched_from.json").read_text())
+            start = parent["iteration"]
+            snapshot = Path(parent["snapshot"])  # <run>/snapshots/<file> or <run>/<file>
+            source = (snapshot.parents[1] if snapshot.parent.name == "snapshots"
+                      else snapshot.parent).name
+            change = f"{change}; branched from {source} at {start}"
+        evaluated = [r for r in progress
+                     if r.get("eval_hard_success") and int(r["iteration"]) > start]
         shown = [r for r in evaluated if int(r["iteration"]) % QUALITY_STEP == 0]
         if evaluated and evaluated[-1] not in shown:
             shown.append(evaluated[-1])
-        change = quality_change(config)
         for row in shown:
             recent = [float(r["episode_success"])
                       for r in progress[max(0, int(row["iteration"]) - 5):int(row["iteration"])]]
@@ -470,13 +493,16 @@ def table_quality_rows() -> str:
                          sci(float(row["env_steps"])), rate(float(row["eval_hard_success"])),
                          rate(float(row["eval_flat_success_rate"]))
                          if row.get("eval_flat_success_rate") else "–",
+                         rate(float(row["eval_sealed_success_rate"]))
+                         if row.get("eval_sealed_success_rate") else "–",
                          pct(float(row["eval_minimal_material_rate"])
                              if row["eval_minimal_material_rate"] else None),
                          rate(float(row["eval_robust_rate"])) if row.get("eval_robust_rate")
                          else "–",
                          rate(sum(recent) / len(recent)), f"{float(row['hard_case_prob']):.2f}"])
     return rows_to_table(["run", "changed from the preset", "iteration", "env steps",
-                          "success, val hard", "flat success", "minimal material (solved)",
+                          "success, val hard", "flat success", "sealed success",
+                          "minimal material (solved)",
                           "robust", "training success (5 it.)", "p"], rows)
 
 

@@ -90,6 +90,13 @@ def test_robust_rate_is_the_share_of_cases_solved_with_a_design_that_passes_the_
     assert summarise([record(True, 0.0)])["robust_rate"] is None  # not checked
 
 
+def test_sealed_success_rate_is_the_share_of_cases_solved_with_no_wide_crack():
+    records = [{**record(True, 0.0), "sealed": True}, {**record(True, 0.0), "sealed": False},
+               {**record(False, 0.0), "sealed": False}, {**record(True, 0.2), "sealed": True}]
+    assert summarise(records)["sealed_success_rate"] == pytest.approx(2 / 4)
+    assert summarise([record(True, 0.0)])["sealed_success_rate"] is None  # not measured
+
+
 def test_evaluate_runs_the_margin_check_on_each_solved_design(monkeypatch):
     checked = []
 
@@ -148,7 +155,8 @@ def test_periodic_evaluation_uses_val(tmp_path, monkeypatch):
         seen.append(kwargs["split"])
         return {"split": kwargs["split"], "success_rate": 0.0, "mean_return": 0.0,
                 "mean_blocks_used": 0.0, "minimal_material_rate": None,
-                "flat_deck_rate": None, "flat_success_rate": None, "robust_rate": None}
+                "flat_deck_rate": None, "flat_success_rate": None, "sealed_success_rate": None,
+                "robust_rate": None}
 
     monkeypatch.setattr("bridgecraft.agents.train.evaluate", spy)
     config = TrainConfig(**{**TINY, "task": {"horizon": 2}})

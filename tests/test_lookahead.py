@@ -8,10 +8,12 @@ import torch
 
 from bridgecraft.agents.policy import FactoredDistribution
 from bridgecraft.cli import main
+from bridgecraft.config import SceneConfig
 from bridgecraft.designers.episode import run_design
-from bridgecraft.designers.lookahead import VARIED_BINS, LookaheadDesigner, top_actions
+from bridgecraft.designers.lookahead import VARIED_BINS, LookaheadDesigner, Reached, top_actions
 from bridgecraft.designers.policy import PolicyDesigner
 from bridgecraft.env import BridgeEnv
+from bridgecraft.sim.replay import replay
 
 
 def distribution(objects, ys, zs, angles):
@@ -91,11 +93,22 @@ def test_the_played_design_is_the_chosen_one_and_no_worse_than_the_policys(gap):
     assert outcome.instructions == [decode(np.array(a)) for a in chosen.actions]
     assert outcome.success == chosen.success and outcome.blocks_used == chosen.blocks
     assert (outcome.success and outcome.roughness_m < 0.1) == chosen.flat
+    assert chosen.sealed == (outcome.success and replay(outcome.instructions, SceneConfig(),
+                                                        gap, 0.0).sim.is_sealed())
     flat = alone.success and alone.roughness_m < 0.1
     assert (outcome.success, chosen.flat) >= (alone.success, flat)
     if chosen.flat == flat:
         assert outcome.blocks_used <= alone.blocks_used
     assert search.rollout_count > 1
+
+
+def test_a_sealed_deck_ranks_below_flatness_and_above_fewer_blocks():
+    def reached(flat=True, sealed=True, blocks=5):
+        return Reached(((0, 0, 0, 0),), True, flat, sealed, 1.0, blocks, 0.0)
+
+    assert reached(sealed=True).score() > reached(sealed=False).score()
+    assert reached(sealed=True, blocks=6).score() > reached(sealed=False, blocks=5).score()
+    assert reached(flat=True, sealed=False).score() > reached(flat=False, sealed=True).score()
 
 
 def test_the_policys_own_design_is_kept_where_only_it_passes_the_margin_check():

@@ -10,14 +10,17 @@ from bridgecraft.design import robustness
 from bridgecraft.design.margins import buildable_structure, widen_corner_holds
 from bridgecraft.design.robustness import (
     SUPPORT_MARGIN,
+    MarginFailure,
     arm_like_replay,
+    first_failure,
     robust,
     robust_margin,
     structure_is_robust,
     support_margins,
 )
 from bridgecraft.design.tolerance import tolerates_placement_errors
-from bridgecraft.designers import OracleDesigner, run_design
+from bridgecraft.designers import OracleDesigner, run_design, standing_designs
+from bridgecraft.env.tasks import Case
 
 SCENE = SceneConfig()
 GAP = 0.107  # the cliffs' edges at +-0.0535 m; a deck (0.12 m) spans it with 13 mm to spare
@@ -65,6 +68,22 @@ def test_a_deck_balanced_on_its_cliffs_edge_is_not_robust():
     assert not structure_is_robust(BALANCED, SCENE, BALANCED_GAP, BALANCED_CENTER)
 
 
+def test_first_failure_names_the_replay_and_the_test_that_fail():
+    assert first_failure(CENTERED, SCENE, GAP) is None
+    # Set down 3 mm towards the left, the deck held by 1.5 mm slides off the right cliff.
+    assert first_failure(ON_THE_EDGE, SCENE, GAP) == MarginFailure(0, (-0.003, 0.0, 0.0),
+                                                                   "ray test")
+    # Built with no error, the balanced deck stands with its centre over its cliff's edge.
+    assert first_failure(BALANCED, SCENE, BALANCED_GAP, BALANCED_CENTER) == MarginFailure(
+        None, (0.0, 0.0, 0.0), "support")
+    failure = first_failure(LEANING_STRUCTURE, SCENE, LEANING_GAP, LEANING_CENTER)
+    assert failure is not None and failure.reason == "leaning hold"
+    for structure, gap, center in ((CENTERED, GAP, 0.0), (ON_THE_EDGE, GAP, 0.0),
+                                   (LEANING_STRUCTURE, LEANING_GAP, LEANING_CENTER)):
+        assert ((first_failure(structure, SCENE, gap, center) is None)
+                == structure_is_robust(structure, SCENE, gap, center))
+
+
 def test_the_oracles_t_is_robust_only_with_later_decks_placed_against_earlier_ones(
         monkeypatch):
     """The T of 0.22 m: two decks meeting over one pillar. A deck set down 3 mm off opens a
@@ -105,3 +124,21 @@ def test_the_arms_distances_mirrored_by_the_check_are_the_arms():
                "PUSH_ROOM": "push_room", "SEEN_TOP_BAND": "top_band"}
     for copy, field in mirrors.items():
         assert getattr(robustness, copy) == getattr(BUILD_PARAMS, field), copy
+
+
+def test_standing_designs_keeps_the_cases_whose_design_stands():
+    class Nothing:
+        """Places no block: no design stands."""
+
+        name = "nothing"
+
+        def start(self, env):
+            pass
+
+        def act(self, observation):
+            return None
+
+    cases = [Case(0.10, 0.0), Case(0.22, 0.01)]
+    kept = list(standing_designs(OracleDesigner(), cases))
+    assert [case for case, _ in kept] == cases and all(o.success for _, o in kept)
+    assert list(standing_designs(Nothing(), cases)) == []

@@ -27,7 +27,7 @@ TIMING = ("wall_clock_s", "collect_env_steps_per_s", "update_samples_per_s",
           "train_env_steps_per_s", "eval_s")
 EVALUATION = ("eval_split", "eval_hard_success", "eval_mean_return", "eval_mean_blocks_used",
               "eval_minimal_material_rate", "eval_flat_deck_rate", "eval_flat_success_rate",
-              "eval_robust_rate", "eval_s")
+              "eval_sealed_success_rate", "eval_robust_rate", "eval_s")
 
 
 class ConstantValuePolicy:

@@ -1,5 +1,6 @@
-"""Training-only signals (issue 47): the deck-level term, the shaped flatness term and the
-placement noise, all off by default and reset by `paper_mdp`."""
+"""Training-only signals (issue 47): the deck-level term, the shaped flatness term, the
+placement noise, the sealed deck and the support margin, all off by default and reset by
+`paper_mdp`."""
 
 from __future__ import annotations
 
@@ -13,7 +14,9 @@ from bridgecraft.agents.train_config import TrainConfig
 from bridgecraft.blueprint import Instruction
 from bridgecraft.config import TRAINING_ONLY_FIELDS, TaskConfig, paper_mdp
 from bridgecraft.design.oracle import design
+from bridgecraft.design.robustness import support_margins
 from bridgecraft.env import BridgeEnv
+from bridgecraft.sim import BridgeSim
 
 PRESET = Path(__file__).resolve().parents[1] / "configs" / "design_quality.json"
 SIGNALS = {"c_level": 0.5, "level_tolerance": 0.02, "c_flat_shaped": 0.2,
@@ -25,6 +28,22 @@ RAMP_GAP = 0.30
 RAMP_BRIDGE = [Instruction(0, 0.0, 0.06, 90.0), Instruction(1, 0.0, 0.145, 0.0),
                Instruction(2, -0.12, 0.16, 15.0), Instruction(3, 0.12, 0.16, -15.0)]
 STAGING = Instruction(0, -0.35, 0.2, 0.0)  # a reset action for every gap the tests use
+# Two decks on a pillar across a 0.20 m gap centred at -2.5 mm, the second deck laid
+# `crack` past the first. A 5 mm crack lies between two of the paper's rays, which fall
+# every centimetre from the left edge (-0.1025 m): at -2.5 mm on the first deck (it ends at
+# 0), at +7.5 mm on the second (it starts at +5 mm).
+CRACK_GAP, CRACK_CENTER = 0.20, -0.0025
+
+
+# Two decks end to end on a 0.13 m gap: the right one's centre of mass is 5 mm short of
+# its cliff's edge, and the teleport keeps it, held by the left deck's end face.
+HANGING_GAP = 0.13
+HANGING = [Instruction(0, -0.07, 0.15, 0.0), Instruction(1, 0.05, 0.15, 0.0)]
+
+
+def cracked_deck(crack: float) -> list[Instruction]:
+    return [Instruction(0, 0.0, 0.06, 90.0), Instruction(1, -0.06, 0.15, 0.0),
+            Instruction(2, 0.06 + crack, 0.15, 0.0)]
 
 
 def run(env: BridgeEnv, gap: float, instructions: list[Instruction], seed: int = 0):
@@ -144,10 +163,63 @@ def placed_y(env: BridgeEnv, instruction: Instruction, seed: int) -> tuple[float
     return float(obs[instruction.block, 1]), info["placement_offset"]
 
 
+def test_the_papers_rays_pass_a_crack_that_the_sealed_test_finds():
+    sim = BridgeSim(gap=CRACK_GAP, center=CRACK_CENTER)
+    for instruction in cracked_deck(0.005):
+        sim.place(instruction.block, instruction.y, instruction.z, instruction.angle)
+    assert sim.is_success() and not sim.is_sealed()
+    sim.reset()
+    for instruction in cracked_deck(0.0):
+        sim.place(instruction.block, instruction.y, instruction.z, instruction.angle)
+    assert sim.is_success() and sim.is_sealed()
+
+
+def test_the_sealed_rays_follow_the_gap_and_are_crack_width_apart():
+    sim = BridgeSim(gap=CRACK_GAP, center=CRACK_CENTER)
+    first = sim.sealed_caster
+    sim.reset(0.30, 0.01)
+    ys = sim.sealed_caster.ys
+    assert sim.sealed_caster is not first
+    assert ys[0] == pytest.approx(0.01 - 0.15) and ys[-1] == pytest.approx(0.01 + 0.15)
+    assert np.diff(ys).max() <= sim.config.crack_width + 1e-12
+
+
+@pytest.mark.parametrize("crack", [0.0, 0.005])
+def test_a_sealed_deck_is_what_training_success_needs(crack):
+    steps = {}
+    for sealed in (False, True):
+        env = BridgeEnv(task=TaskConfig(sealed_deck=sealed))
+        env.reset(seed=0, options={"gap": CRACK_GAP, "center": CRACK_CENTER})
+        for instruction in cracked_deck(crack):
+            _, reward, _, _, info = env.step(env.encode(instruction))
+        steps[sealed] = reward, info
+    (paper_reward, paper), (sealed_reward, sealed) = steps[False], steps[True]
+    assert paper["success"]
+    assert sealed["success"] == (crack == 0.0)
+    # A crack fails success and every term that needs it, not the rays' coverage.
+    assert sealed["reward_terms"]["construction"] == paper["reward_terms"]["construction"]
+    assert (sealed_reward == paper_reward) == (crack == 0.0)
+    if crack:
+        assert sealed["reward_terms"]["material"] == sealed["reward_terms"]["flatness"] == 0.0
+
+
+def test_a_supported_deck_is_what_training_success_needs_with_a_support_margin():
+    paper = run(BridgeEnv(), HANGING_GAP, HANGING)[-1][1]
+    env = BridgeEnv(task=TaskConfig(support_margin_m=0.005))
+    supported = run(env, HANGING_GAP, HANGING)[-1][1]
+    margins = support_margins(env.sim)
+    assert paper["success"] and env.sim.is_success() and not supported["success"]
+    assert margins[1] < 0 < 0.005 < margins[0]  # the right deck hangs; the left is held
+    # The oracle's T has its decks on the pillar and the cliffs, centimetres inside.
+    flat = design(0.22, 0.0, env.scene, env.task)
+    assert run(BridgeEnv(task=TaskConfig(support_margin_m=0.01)), 0.22, flat)[-1][1]["success"]
+
+
 def test_paper_mdp_resets_every_training_signal():
-    trained = TaskConfig(**SIGNALS, **NOISE, c_mat=1.0, horizon=20)
+    trained = TaskConfig(**SIGNALS, **NOISE, c_mat=1.0, horizon=20, sealed_deck=True,
+                         support_margin_m=0.008)
     assert paper_mdp(trained) == TaskConfig(horizon=20)
-    assert {*SIGNALS, *NOISE} <= set(TRAINING_ONLY_FIELDS)
+    assert {*SIGNALS, *NOISE, "sealed_deck", "support_margin_m"} <= set(TRAINING_ONLY_FIELDS)
 
 
 @pytest.mark.parametrize(("field", "value", "message"), [
@@ -162,6 +234,9 @@ def test_paper_mdp_resets_every_training_signal():
                                r"\[0.0, 0.05\], got 0.1"),
     ("placement_noise_deg", -2.0, r"TaskConfig.placement_noise_deg must be a finite number in "
                                   r"\[0.0, 15.0\], got -2.0"),
+    ("sealed_deck", 1, r"TaskConfig.sealed_deck must be true or false, got 1"),
+    ("support_margin_m", 0.1, r"TaskConfig.support_margin_m must be a finite number in "
+                              r"\[0.0, 0.06\], got 0.1"),
 ])
 def test_bad_values_are_refused_with_the_field_and_its_range(field, value, message):
     with pytest.raises(ValueError, match=message):
@@ -183,6 +258,8 @@ def test_the_design_quality_preset_loads_and_evaluates_in_the_papers_mdp():
                                     "memory_keep": 4}),
     ("design_quality_noise.json", {"task.placement_noise_m": 0.002,
                                    "task.placement_noise_deg": 1.0}),
+    ("design_quality_sealed.json", {"task.sealed_deck": True}),
+    ("design_quality_support.json", {"task.support_margin_m": 0.008}),
 ])
 def test_each_ablation_config_is_the_preset_with_its_one_change(name, change):
     preset = TrainConfig.load(PRESET).to_dict()

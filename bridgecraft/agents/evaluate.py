@@ -8,7 +8,9 @@ always the minimum: the policy builds some with fewer), how many blocks were use
 bridge size, the flatness term R_flat, the deck's total height variation in metres and the
 share of decks flat within the paper's tolerance d (whatever reward the policy was trained
 with); over all cases, the share solved with a deck flat within d, and within 1 cm, also by
-bridge size, and the share solved with a design that passes the arm's margin check
+bridge size, the share solved with a sealed deck (no crack wider than the scene's
+crack_width, which the paper's centimetre-apart rays can miss: `BridgeSim.is_sealed`), and
+the share solved with a design that passes the arm's margin check
 (`robust_rate`, `design/robustness.py`); and the two emergent behaviours the paper shows,
 as rates per episode: *corrections* (a block already standing in the valley is placed
 again somewhere else in the valley) and *removals* (a block in the valley is sent back to
@@ -77,6 +79,7 @@ def run_episodes(policy: BlueprintPolicy, cases: list[Case], scene: SceneConfig,
         obs = np.stack(next_obs)
     for env, record in zip(envs, records):
         record["roughness_m"] = env.sim.roughness()  # of the final state
+        record["sealed"] = bool(record["success"]) and env.sim.is_sealed()
     return records
 
 
@@ -140,6 +143,8 @@ def summarise(records: list[dict]) -> dict:
         "flat_success_rate": flat_success_rate(records, paper_tolerance),
         "flat_success_rate_1cm": flat_success_rate(records, FLAT_DECK_1CM_M),
         "flat_success_by_min_blocks": flat_success_by_min_blocks(records, paper_tolerance),
+        "sealed_success_rate": (float(np.mean([r["sealed"] for r in records]))
+                                if all("sealed" in r for r in records) else None),
         "robust_rate": (float(np.mean([r["robust"] for r in records]))
                         if all("robust" in r for r in records) else None),
         "mean_return": float(np.mean([r["return"] for r in records])),

@@ -31,6 +31,8 @@ QUALITY_CURVES = (
     ("eval_hard_success", "success on the hard eval cases (deterministic)", False, True),
     ("eval_flat_success_rate", "flat success (deck variation < d), hard eval cases", False,
      True),
+    ("eval_sealed_success_rate", "sealed success (no crack over 2 mm), hard eval cases",
+     False, True),
     ("eval_minimal_material_rate", "solved with no more blocks than the oracle", False, True),
     ("eval_robust_rate", "robust rate (margin check), hard eval cases", False, True),
     ("episode_success", "training success, all episodes (sampled)", True, True),

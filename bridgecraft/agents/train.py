@@ -306,6 +306,7 @@ def _evaluate_hard(policy: BlueprintPolicy, config: TrainConfig, threads: int) -
             "eval_minimal_material_rate": figures["minimal_material_rate"],
             "eval_flat_deck_rate": figures["flat_deck_rate"],
             "eval_flat_success_rate": figures["flat_success_rate"],
+            "eval_sealed_success_rate": figures["sealed_success_rate"],
             "eval_robust_rate": figures["robust_rate"],
             "eval_s": round(time.perf_counter() - start, 2)}
 

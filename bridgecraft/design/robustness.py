@@ -101,6 +101,29 @@ def structure_is_robust(structure: list[Instruction], scene: SceneConfig, gap: f
                for k in range(len(structure)) for error in errors)
 
 
+@dataclass(frozen=True)
+class MarginFailure:
+    """The first replay of `structure_is_robust` that fails, and which of its tests fails."""
+
+    index: int | None  # the structure's instruction set down off; None: none (no error)
+    error: Error
+    reason: str  # "ray test", "support" (SUPPORT_MARGIN) or "leaning hold" (LEANING_HOLD)
+
+
+def first_failure(structure: list[Instruction], scene: SceneConfig, gap: float,
+                  center: float = 0.0, scale: float = 1.0) -> MarginFailure | None:
+    """Why `structure_is_robust` fails (None: it does not), in the order it tries."""
+    replayer = _ArmLikeReplay(structure, scene, gap, center)
+    trials = [(None, NO_ERROR)] + [
+        (k, tuple(scale * value for value in error))
+        for k in range(len(structure)) for error in PLACEMENT_ERRORS]
+    for off, error in trials:
+        reason = replayer.failure(off, error)
+        if reason is not None:
+            return MarginFailure(off, error, reason)
+    return None
+
+
 def robust_margin(structure: list[Instruction], scene: SceneConfig, gap: float,
                   center: float = 0.0) -> float:
     """The largest of MARGIN_SCALES at which `structure_is_robust` holds (0.0: not even the
@@ -153,25 +176,36 @@ class _ArmLikeReplay:
 
     def succeeds(self, off: int | None, error: Error) -> bool:
         """Whether the arm-like replay succeeds with block `off` (None: none) off by `error`."""
+        return self.failure(off, error) is None
+
+    def failure(self, off: int | None, error: Error) -> str | None:
+        """The test (`failed_test`) that the arm-like replay with block `off` off by `error`
+        fails (None: it succeeds); `off` None: the replay without error."""
         if self._states is None:
             self._record_states()
         if off is None:
-            return self._nominal_success
+            return self._nominal_failure
         sim = prepared_sim(self.scene, self.gap, self.center)
         sim.set_state(self._states[off])
         self._place(sim, off, error)
         for k in range(off + 1, len(self.structure)):
             self._place(sim, k, NO_ERROR)
         self._close_last_cracks(sim)
-        return self._judge(sim)
+        return self.failed_test(sim)
 
-    def _judge(self, sim: BridgeSim) -> bool:
-        """The ray test, every lying block standing with its centre of mass SUPPORT_MARGIN
-        inside what holds it up (`support_margins`), and every leaning block that rests on
-        a corner reaching LEANING_HOLD past it (`leaning_holds`)."""
-        return (sim.is_success()
-                and all(margin >= SUPPORT_MARGIN for margin in support_margins(sim).values())
-                and all(hold >= LEANING_HOLD for hold in leaning_holds(sim)))
+    @staticmethod
+    def failed_test(sim: BridgeSim) -> str | None:
+        """The first test the replayed state fails (None: none): the ray test, every lying
+        block standing with its centre of mass SUPPORT_MARGIN inside what holds it up
+        (`support_margins`), every leaning block that rests on a corner reaching
+        LEANING_HOLD past it (`leaning_holds`)."""
+        if not sim.is_success():
+            return "ray test"
+        if not all(margin >= SUPPORT_MARGIN for margin in support_margins(sim).values()):
+            return "support"
+        if not all(hold >= LEANING_HOLD for hold in leaning_holds(sim)):
+            return "leaning hold"
+        return None
 
     def _record_states(self) -> None:
         sim = prepared_sim(self.scene, self.gap, self.center)
@@ -180,7 +214,7 @@ class _ArmLikeReplay:
             self._states.append(sim.get_state())
             self._place(sim, k, NO_ERROR)
         self._close_last_cracks(sim)
-        self._nominal_success = self._judge(sim)
+        self._nominal_failure = self.failed_test(sim)
 
     # ------------------------------------------------------------------ one block
     def _place(self, sim: BridgeSim, k: int, error: Error) -> None:

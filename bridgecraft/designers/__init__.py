@@ -12,11 +12,11 @@ from bridgecraft.designers.choice import (
     choose_policy_design,
     make_design,
 )
-from bridgecraft.designers.episode import DesignOutcome, run_design
+from bridgecraft.designers.episode import DesignOutcome, run_design, standing_designs
 from bridgecraft.designers.oracle import OracleDesigner
 from bridgecraft.designers.protocol import Designer
 from bridgecraft.designers.registry import DESIGNERS, make_designer
 
 __all__ = ["DESIGNERS", "SAMPLES", "ChosenDesign", "DesignOutcome", "Designer",
            "OracleDesigner", "choose_design", "choose_policy_design", "make_design",
-           "make_designer", "run_design"]
+           "make_designer", "run_design", "standing_designs"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -10,6 +11,7 @@ from bridgecraft.blueprint import Blueprint, Instruction
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.designers.protocol import Designer
 from bridgecraft.env import BridgeEnv
+from bridgecraft.env.tasks import Case
 
 
 @dataclass
@@ -95,3 +97,13 @@ def run_design(width: float, designer: Designer, center: float = 0.0, seed: int 
             frames=frames, block_lengths=None if blocks.unit_blocks else blocks.lengths)
     finally:
         env.close()
+
+
+def standing_designs(designer: Designer, cases: Iterable[Case]) -> Iterator[tuple[Case,
+                                                                                DesignOutcome]]:
+    """Each case designed by `designer` (its gap and centre), with its outcome, where the
+    design stands: what the benchmarks that judge designs (margin, noise, cracks) judge."""
+    for case in cases:
+        outcome = run_design(case.gap, designer, center=case.center)
+        if outcome.success:
+            yield case, outcome

@@ -14,10 +14,12 @@ A design may end at any step (a blueprint is its instructions up to there): the 
 the paper's MDP run T steps, and the policy's own designs stop changing after their last
 block. The score ranks, in order: the bridge stands (the ray test), its deck is flat within
 the paper's d, it passes the arm's margin check (run on the `margin_checks` best standing
-designs only: it takes seconds), more of the gap covered (for designs that do not stand
-yet), fewer blocks, a deck level within 1 cm, fewer steps. The simulator is deterministic (no
-placement noise at design time), so the played episode ends where the chosen design did
-(`tests/test_lookahead.py`).
+designs only: it takes seconds), its deck is sealed (no crack the paper's centimetre-apart
+rays happen to miss: `BridgeSim.is_sealed`), more of the gap covered (for designs that do
+not stand yet), fewer blocks, a deck level within 1 cm, fewer steps. The search goes no
+deeper than the last step of an incumbent that is flat and sealed. The simulator is
+deterministic (no placement noise at design time), so the played episode ends where the
+chosen design did (`tests/test_lookahead.py`).
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ class Reached:
     actions: tuple[tuple[int, ...], ...]
     success: bool
     flat: bool
+    sealed: bool  # stands with no crack in its deck wider than the scene's crack_width
     covered: float  # the share of the gap's rays that hit a block at deck height (R_cons)
     blocks: int
     roughness_m: float
@@ -63,7 +66,7 @@ class Reached:
     def score(self) -> tuple:
         # Coverage ranks the states that do not stand yet: the search follows the design
         # that spans most of the gap.
-        return (self.success, self.flat, self.covered, -self.blocks,
+        return (self.success, self.flat, self.sealed, self.covered, -self.blocks,
                 self.roughness_m < LEVEL_WITHIN, -len(self.actions))
 
 
@@ -144,8 +147,8 @@ class LookaheadDesigner:
         incumbent = own = self._rollout(env, root, (), env.task.horizon, standing)
         state, taken = root, ()
         while len(taken) < min(self.depth, env.task.horizon):
-            if incumbent.flat and len(incumbent.actions) <= len(taken):
-                break  # a flat bridge: the search goes no deeper than it
+            if incumbent.flat and incumbent.sealed and len(incumbent.actions) <= len(taken):
+                break  # a flat, sealed bridge: the search goes no deeper than it
             ahead = incumbent.actions[len(taken)] if len(incumbent.actions) > len(taken) else None
             best_alternative = None
             seen = {self._outcome(env, state, ahead)[0]} if ahead is not None else set()
@@ -246,12 +249,14 @@ class LookaheadDesigner:
         return reached
 
     @staticmethod
-    def _judge(env: BridgeEnv) -> tuple[bool, bool, float, int, float]:
+    def _judge(env: BridgeEnv) -> tuple[bool, bool, bool, float, int, float]:
         covered = env.sim.coverage()
         success = bool(covered.all())
         roughness = env.sim.roughness() if success else float("inf")
         flat = success and roughness < TaskConfig().flat_tolerance
-        return success, flat, float(covered.mean()), int(env.sim.active.sum()), roughness
+        sealed = success and env.sim.is_sealed()
+        return (success, flat, sealed, float(covered.mean()), int(env.sim.active.sum()),
+                roughness)
 
     def _with_margin(self, incumbent: Reached, own: Reached, standing: dict[tuple, Reached],
                      env: BridgeEnv) -> Reached:

@@ -10,6 +10,12 @@
   `TaskConfig.placement_noise_m` or `placement_noise_deg` > 0 each target is offset by
   Gaussian noise before the teleport, drawn from the env's stream; `info["placement_offset"]`
   holds the offset applied.
+- Sealed deck (ours, for training; off in the paper's MDP): with `TaskConfig.sealed_deck`
+  a step succeeds (R_succ, and the terms that need success) only if rays
+  `SceneConfig.crack_width` apart pass too (`BridgeSim.is_sealed`: no crack in the deck
+  wider than that); with `TaskConfig.support_margin_m` > 0, only if every lying block's
+  centre of mass is that far inside what holds it up (`design.robustness.support_margins`).
+  `info["success"]` is that success.
 - Episodes last `TaskConfig.horizon` steps (truncation), as in the paper; set
   `terminate_on_success` to end them at the first success instead.
 - Gap: a hard case with probability `hard_case_prob` (settable at run time by a curriculum,
@@ -44,6 +50,7 @@ from bridgecraft.config import (
     is_real,
 )
 from bridgecraft.design import min_blocks_or_none
+from bridgecraft.design.robustness import support_margins
 from bridgecraft.env.actions import ActionCodec
 from bridgecraft.env.observation import object_dim, observe
 from bridgecraft.env.reward import reward_terms
@@ -120,11 +127,12 @@ class BridgeEnv(gym.Env):
         self.step_count += 1
         heights, on_block = self.sim.skyline_caster.cast(self.sim.data)
         covered = self.sim.skyline_caster.covered(heights, on_block)
+        buildable = not covered.all() or self._buildable()
         blocks_used = int(self.sim.active.sum())
         # The top of a flat deck lying on the cliff tops: R_level's target height.
         deck_height = self.scene.cliff_height + self.scene.block_thickness
         terms = reward_terms(covered, heights, blocks_used, self.scene.num_blocks, self.task,
-                             on_block=on_block, deck_height=deck_height)
+                             on_block=on_block, deck_height=deck_height, buildable=buildable)
         success = bool(terms.success)
         info = {
             "success": success,
@@ -142,6 +150,16 @@ class BridgeEnv(gym.Env):
         terminated = success and self.task.terminate_on_success
         truncated = self.step_count >= self.task.horizon
         return self.current_observation(), terms.total, terminated, truncated, info
+
+    def _buildable(self) -> bool:
+        """The training-only tests of a bridge the rays pass (TaskConfig.sealed_deck,
+        support_margin_m; both off: True). Run only then: the dense rays cost five times
+        the paper's."""
+        if self.task.sealed_deck and not self.sim.is_sealed():
+            return False
+        margin = self.task.support_margin_m
+        return margin == 0 or all(inside >= margin
+                                  for inside in support_margins(self.sim).values())
 
     def _placement_offset(self) -> dict[str, float]:
         """The teleport's error for this placement (TaskConfig.placement_noise_m and _deg):

@@ -7,6 +7,8 @@ R_flat = R_succ * max(d - sum |h_{i+1} - h_i|, 0) and R_mat = R_succ * (1 - n_va
 Two training-only terms of ours are added with their weights (0 by default: the paper's R):
 R_level, the fraction of rays that hit a block within `level_tolerance` of the flat deck's
 height, and R_flat_shaped = R_succ * exp(-sum |h_{i+1} - h_i| / flat_shaped_scale).
+Training may also make success need a sealed, supported deck (`TaskConfig.sealed_deck`,
+`support_margin_m`).
 """
 
 from __future__ import annotations
@@ -42,12 +44,14 @@ def deck_level(heights: np.ndarray, on_block: np.ndarray, deck_height: float,
 
 def reward_terms(covered: np.ndarray, heights: np.ndarray, blocks_in_valley: int,
                  num_blocks: int, task: TaskConfig, *, on_block: np.ndarray | None = None,
-                 deck_height: float | None = None) -> RewardTerms:
+                 deck_height: float | None = None, buildable: bool = True) -> RewardTerms:
     """Every term and the weighted total. R_level needs the rays' `on_block` and the flat
     deck's `deck_height` (cliff height + block thickness); without them it is 0, which only
-    a task that does not weigh it may accept."""
+    a task that does not weigh it may accept. `buildable` False (the structure fails a
+    training-only test of what the arm builds: TaskConfig.sealed_deck, support_margin_m)
+    fails a bridge that the rays pass."""
     construction = float(np.mean(covered))
-    built = bool(np.all(covered))
+    built = bool(np.all(covered)) and buildable
     success = float(built)
     roughness = total_variation(heights)
     flatness = max(task.flat_tolerance - roughness, 0.0) if built else 0.0

@@ -19,7 +19,7 @@ Semantics, in the order `BridgeSim.place` applies them:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -91,6 +91,7 @@ class BridgeSim:
             self._park(block)
         self.skyline_caster = Skyline(self.model, self.config, self.ids.block_geoms,
                                       self.gap, self.center)
+        self._sealed_caster: Skyline | None = None  # made for the first `sealed_caster` call
         mujoco.mj_kinematics(self.model, self.data)
 
     @property
@@ -186,6 +187,26 @@ class BridgeSim:
     def is_success(self) -> bool:
         """Every ray over the gap hits a block at >= cliff_height + thickness - tolerance."""
         return bool(self.coverage().all())
+
+    @property
+    def sealed_caster(self) -> Skyline:
+        """The skyline's rays cast `crack_width` apart instead of `ray_spacing`. The paper's
+        rays, a centimetre apart, pass a deck with cracks of up to a centimetre wherever no
+        ray falls into one; these find every crack wider than `crack_width`."""
+        if self._sealed_caster is None:
+            dense = replace(self.config, ray_spacing=min(self.config.ray_spacing,
+                                                         self.config.crack_width))
+            self._sealed_caster = Skyline(self.model, dense, self.ids.block_geoms,
+                                          self.gap, self.center)
+        return self._sealed_caster
+
+    def is_sealed(self) -> bool:
+        """The ray test with `sealed_caster`'s rays. A crack wider than `crack_width` always
+        fails it, one narrower than half of it never does (a ray in it takes the decks on
+        either side); between, it depends on where the rays fall, as with the paper's rays.
+        The arm's decks abut: it pushes cracks over 1.2 mm shut (docs/ROBOT.md)."""
+        caster = self.sealed_caster
+        return bool(caster.covered(*caster.cast(self.data)).all())
 
     def roughness(self) -> float:
         """Total height variation of the skyline (the paper's flatness penalty)."""
