@@ -423,10 +423,7 @@ def table_lookahead() -> str:
     rows = []
     for pattern in LOOKAHEAD_FILES:
         for cases in ("hard", "all"):
-            path = pattern.format(cases=cases)
-            if not (ROOT / path).exists():
-                continue
-            figures = load(path)
+            figures = load(pattern.format(cases=cases))
             run = Path(figures["checkpoint"]).parent.name
             policy = f"{run}, iteration {figures['iteration']} ({sci(figures['env_steps'])})"
             kind = {"hard": "hard", "all": "whole space"}[cases]

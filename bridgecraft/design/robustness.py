@@ -92,13 +92,9 @@ def structure_is_robust(structure: list[Instruction], scene: SceneConfig, gap: f
                         center: float = 0.0, scale: float = 1.0) -> bool:
     """Whether `structure` (one instruction per block, in building order) succeeds when built
     as the arm builds it (`arm_like_replay`) with no placement error and with each of
-    PLACEMENT_ERRORS, times `scale`, made on each block in turn. Stops at the first failure."""
-    replayer = _ArmLikeReplay(structure, scene, gap, center)
-    if not replayer.succeeds(None, NO_ERROR):
-        return False
-    errors = [tuple(scale * value for value in error) for error in PLACEMENT_ERRORS]
-    return all(replayer.succeeds(k, error)
-               for k in range(len(structure)) for error in errors)
+    PLACEMENT_ERRORS, times `scale`, made on each block in turn. Stops at the first failure
+    (`first_failure`)."""
+    return first_failure(structure, scene, gap, center, scale) is None
 
 
 @dataclass(frozen=True)
@@ -112,7 +108,8 @@ class MarginFailure:
 
 def first_failure(structure: list[Instruction], scene: SceneConfig, gap: float,
                   center: float = 0.0, scale: float = 1.0) -> MarginFailure | None:
-    """Why `structure_is_robust` fails (None: it does not), in the order it tries."""
+    """Why `structure_is_robust` fails (None: it does not): the first of its replays that
+    fails, the one without error first, then each error on each block in turn."""
     replayer = _ArmLikeReplay(structure, scene, gap, center)
     trials = [(None, NO_ERROR)] + [
         (k, tuple(scale * value for value in error))
@@ -173,10 +170,6 @@ class _ArmLikeReplay:
             self._place(sim, k, errors.get(k, NO_ERROR))
         self._close_last_cracks(sim)
         return sim
-
-    def succeeds(self, off: int | None, error: Error) -> bool:
-        """Whether the arm-like replay succeeds with block `off` (None: none) off by `error`."""
-        return self.failure(off, error) is None
 
     def failure(self, off: int | None, error: Error) -> str | None:
         """The test (`failed_test`) that the arm-like replay with block `off` off by `error`
