@@ -442,7 +442,7 @@ def quality_change(config: dict) -> str:
     """What a design-quality run changes from the preset, in words ("the preset": nothing):
     every training field it sets otherwise than the preset does (its defaults included), the
     step budget and the bookkeeping aside."""
-    from bridgecraft.agents.train_config import TrainConfig
+    from bridgecraft.agents.train_config import TrainConfig, describe_stages
 
     preset = TrainConfig.from_dict(json.loads((ROOT / QUALITY_PRESET).read_text())).to_dict()
     run = TrainConfig.from_dict(config).to_dict()
@@ -450,13 +450,15 @@ def quality_change(config: dict) -> str:
     for key in sorted(run):
         if key in TRIAL_BOOKKEEPING or run[key] == preset[key]:
             continue
-        if isinstance(run[key], dict) and isinstance(preset[key], dict):
+        if key == "stages":
+            changed.append(describe_stages(run[key]).removeprefix(" then "))
+        elif isinstance(run[key], dict) and isinstance(preset[key], dict):
             # A nested config (the task): the fields it changes, not all of it.
-            changed += [(field, run[key][field]) for field in sorted(run[key])
+            changed += [f"{field} {json.dumps(run[key][field])}" for field in sorted(run[key])
                         if run[key][field] != preset[key].get(field)]
         else:
-            changed.append((key, run[key]))
-    return ", ".join(f"{key} {json.dumps(value)}" for key, value in changed) or "the preset"
+            changed.append(f"{key} {json.dumps(run[key])}")
+    return ", ".join(changed) or "the preset"
 
 
 def table_quality_rows() -> str:

@@ -165,6 +165,60 @@ def test_a_branch_from_a_snapshot_goes_on_as_the_run_would(tmp_path, monkeypatch
               branch_from=straight / "snapshots" / "checkpoint_0002.pt")
 
 
+@pytest.mark.slow
+def test_a_staged_run_is_the_run_branched_at_its_stage(tmp_path):
+    # The one-command schedule equals the hand-made branch: 2 iterations of the first task,
+    # then the second task from the snapshot (32 env steps per iteration).
+    second = {"c_cons": 0.5}  # changes every step's reward, so the stage must show
+    tiny = {**TINY, "eval_every": 0}  # else a run stopped early evaluates at its end
+    # In worker processes, which the stage restarts (experience is the same as in-process).
+    staged = TrainConfig(**{**tiny, "workers": 2,
+                            "stages": [{"from_steps": 64, "task": second}]})
+    train(staged, tmp_path / "staged", progress=False, max_iterations=4)
+    train(TrainConfig(**{**tiny, "snapshot_every": 2}), tmp_path / "first", progress=False,
+          max_iterations=2)
+    train(TrainConfig(**{**tiny, "task": second}), tmp_path / "branched", progress=False,
+          max_iterations=4, branch_from=tmp_path / "first" / "snapshots" / "checkpoint_0002.pt")
+    rows = progress_rows(tmp_path / "staged")
+    assert [row.pop("stage") for row in rows] == ["0", "0", "1", "1"]
+    assert rows == progress_rows(tmp_path / "branched")
+    # ... which differs from the first task's run after the stage.
+    train(TrainConfig(**tiny), tmp_path / "unstaged", progress=False, max_iterations=4)
+    unstaged = progress_rows(tmp_path / "unstaged")
+    assert rows[:2] == unstaged[:2] and rows[2] != unstaged[2]
+    a = torch.load(tmp_path / "staged" / "checkpoint.pt", weights_only=True)
+    b = torch.load(tmp_path / "branched" / "checkpoint.pt", weights_only=True)
+    for key in a["policy"]:
+        torch.testing.assert_close(a["policy"][key], b["policy"][key], rtol=0, atol=0)
+    # Resumed inside the second stage, it goes on there.
+    train(staged, tmp_path / "resumed", progress=False, max_iterations=3)
+    train(None, tmp_path / "resumed", resume=True, progress=False, max_iterations=4)
+    assert progress_rows(tmp_path / "resumed") == progress_rows(tmp_path / "staged")
+    # A branch inside the stage that changes what the stage sets would never train with it.
+    with pytest.raises(ValueError, match=r"c_cons \(stage 1\); change the stage instead"):
+        train(TrainConfig(**{**staged.to_dict(), "task": {"c_cons": 2.0}}), tmp_path / "lost",
+              progress=False, max_iterations=4, branch_from=tmp_path / "staged" / "checkpoint.pt")
+
+
+@pytest.mark.parametrize("stages, message", [
+    ("sealed", "stages must be a list of"),
+    ([{"from_steps": 64}], "stage 1 must be"),
+    ([{"from_steps": 0, "task": {}}],
+     r"stage 1: from_steps must be a multiple of num_envs \* n_steps \(32\) in \(0, 100\)"),
+    ([{"from_steps": 70, "task": {}}], r"multiple of num_envs \* n_steps \(32\).*got 70"),
+    ([{"from_steps": True, "task": {}}], "got True"),
+    ([{"from_steps": 64, "task": {}}, {"from_steps": 64, "task": {}}],
+     r"stage 2: from_steps must be a multiple .* in \(64, 100\)"),
+    ([{"from_steps": 64, "task": "sealed_deck"}], "stage 1: task must be a dict"),
+    ([{"from_steps": 64, "task": {"horizon": 20}}], r"training-only task fields .*\['horizon'\]"),
+    ([{"from_steps": 32, "task": {}}, {"from_steps": 64, "task": {"support_margin_m": 0.5}}],
+     r"stage 2: .*support_margin_m must be .* in \[0.0, 0.06\], got 0.5"),
+])
+def test_bad_stages_are_refused_with_the_valid_range(stages, message):
+    with pytest.raises(ValueError, match=message):
+        TrainConfig(**{**TINY, "total_steps": 100, "stages": stages})
+
+
 def test_evaluation_during_training_changes_nothing_else(tmp_path):
     train(TrainConfig(**TINY), tmp_path / "with", progress=False, max_iterations=2)
     train(TrainConfig(**{**TINY, "eval_every": 0}), tmp_path / "without", progress=False,

@@ -260,6 +260,8 @@ def test_the_design_quality_preset_loads_and_evaluates_in_the_papers_mdp():
                                    "task.placement_noise_deg": 1.0}),
     ("design_quality_sealed.json", {"task.sealed_deck": True}),
     ("design_quality_support.json", {"task.support_margin_m": 0.008}),
+    ("design_quality_staged.json", {"stages": [{"from_steps": 3_276_800,
+                                                "task": {"sealed_deck": True}}]}),
 ])
 def test_each_ablation_config_is_the_preset_with_its_one_change(name, change):
     preset = TrainConfig.load(PRESET).to_dict()

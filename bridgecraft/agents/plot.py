@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bridgecraft.agents.train_config import describe_stages
 from bridgecraft.config import TaskConfig
 
 # column, title, smoothed, a rate in [0, 1]
@@ -58,7 +59,7 @@ def run_label(run_dir: Path) -> str:
         label += " " + " ".join(f"{k}={_as_listed(v)}" for k, v in task.items())
     if config.get("memory_reset_prob"):
         label += f" memory {config['memory_reset_prob']:g}"
-    return label
+    return label + describe_stages(config.get("stages", []))
 
 
 def _as_listed(value) -> str:

@@ -9,6 +9,8 @@ Every `snapshot_every` iterations the checkpoint is also kept under `snapshots/`
 started with `branch_from=` one of them takes its whole state and its progress rows up to
 there, and goes on with its own configuration (which keeps `BRANCH_FIXED`): a run that
 differs from another only after some iteration need not repeat the iterations before.
+A configuration's `stages` do the same within one run: at each stage's first iteration the
+environments restart, holding their episodes, with that stage's training task.
 Every `eval_every` iterations the policy is also evaluated deterministically on the fixed
 hard cases of the `eval_split` split (`eval_*` columns; val for new runs, so that the test
 cases stay out of every choice made from the curves); that touches no training state, so
@@ -169,9 +171,12 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
     cpus = cpus or os.cpu_count() or 1
     workers = config.workers if config.workers is not None else min(cpus, config.num_envs)
     memory = config.memory_config()
-    envs = make_envs(config.num_envs, workers, config.scene_config(), config.task_config(),
-                     ray_address, memory)
     iteration, env_steps, wall_clock = 0, 0, 0.0
+    if saved is not None:
+        iteration, env_steps = saved["iteration"], saved["env_steps"]
+    stage = config.stage_at(env_steps)
+    envs = make_envs(config.num_envs, workers, config.scene_config(),
+                     config.task_config_at(env_steps), ray_address, memory)
     update_threads = update_threads or cpus
     try:
         if saved is not None:
@@ -181,7 +186,6 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
             torch.set_rng_state(saved["torch_rng"])
             envs.set_state(saved["envs"])
             env_states = saved["envs"]
-            iteration, env_steps = saved["iteration"], saved["env_steps"]
             wall_clock = saved["wall_clock_s"]
             obs = envs.observe()
             collector.sync()
@@ -193,6 +197,16 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
         bar = _progress_bar(config.total_steps, env_steps, progress)
         while env_steps < config.total_steps and (max_iterations is None or
                                                   iteration < max_iterations):
+            if config.stage_at(env_steps) != stage:
+                # The next stage's environments, holding the episodes in progress: the same
+                # path as a branch's restart from a checkpoint, without leaving the run.
+                stage = config.stage_at(env_steps)
+                envs.close()
+                envs = make_envs(config.num_envs, workers, config.scene_config(),
+                                 config.task_config_at(env_steps), ray_address, memory)
+                envs.set_state(env_states)
+                obs = envs.observe()
+                envs.set_hard_case_prob(curriculum.p)
             start = time.perf_counter()
             torch.set_num_threads(1)  # the workers have the cores while collecting
             rollout, obs, episodes, last_values, env_states = collect_recovering(
@@ -229,6 +243,8 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
                    "device": device.type}
             if memory is not None:
                 row["memory_restarted_episodes"] = restarted
+            if config.stages:
+                row["stage"] = stage
             last = env_steps >= config.total_steps or iteration == max_iterations
             if config.eval_every and (iteration % config.eval_every == 0 or last):
                 row.update(_evaluate_hard(collector.policy, config, update_threads))
@@ -285,7 +301,9 @@ def _run_of(snapshot: Path) -> Path:
 
 def _branch_source(config: TrainConfig, snapshot: Path) -> dict:
     saved = ckpt.load(snapshot)
-    config.check_branch_of(TrainConfig.from_saved(saved["train_config"]))
+    source = TrainConfig.from_saved(saved["train_config"])
+    config.check_branch_of(source)
+    config.check_task_change_applies(source, saved["env_steps"])
     return saved
 
 

@@ -27,6 +27,13 @@ BRANCH_FIXED = ("algo", "arch", "autoregressive", "feature_dim", "n_attention", 
 SAVED_BEFORE = {"eval_split": "test"}  # runs before the val split evaluated on the test cases
 
 
+def describe_stages(stages: list) -> str:
+    """A schedule of `TrainConfig.stages` in words, for labels: "" without stages."""
+    return "".join(
+        f" then {' '.join(f'{k}={v}' for k, v in sorted(stage['task'].items()))} from "
+        f"{stage['from_steps']:.3g} steps".replace("e+0", "e") for stage in stages)
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     algo: Literal["ppg", "ppo"] = "ppg"
@@ -85,6 +92,11 @@ class TrainConfig:
     eval_split: str = "val"
     scene: dict = field(default_factory=dict)  # SceneConfig overrides
     task: dict = field(default_factory=dict)  # TaskConfig overrides
+    # A multi-stage schedule in one run: each stage {"from_steps": N, "task": {...}} changes
+    # training-only TaskConfig fields (over `task`) from the first iteration that starts at
+    # or after N env steps, in order; a schedule that one `bridgecraft train` command runs
+    # whole, where a branch would be a second hand-started run.
+    stages: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if self.algo not in ("ppg", "ppo"):
@@ -122,6 +134,38 @@ class TrainConfig:
         self.memory_config()
         self.scene_config()  # unknown or invalid overrides fail here, not mid-run
         self.task_config()
+        self._check_stages()
+
+    def _check_stages(self) -> None:
+        shape = 'a list of {"from_steps": N, "task": {...}}'
+        if not isinstance(self.stages, list):
+            raise ValueError(f"stages must be {shape}, got {self.stages!r}")
+        previous = 0
+        for number, stage in enumerate(self.stages, 1):
+            if not isinstance(stage, dict) or set(stage) != {"from_steps", "task"}:
+                raise ValueError(f"stage {number} must be {{'from_steps': N, 'task': {{...}}}}, "
+                                 f"got {stage!r}")
+            start, changes = stage["from_steps"], stage["task"]
+            # Stages begin at iteration starts, so a step between two would never be the
+            # stage's own start.
+            if (type(start) is not int or not previous < start < self.total_steps
+                    or start % self.batch_size):
+                raise ValueError(f"stage {number}: from_steps must be a multiple of num_envs * "
+                                 f"n_steps ({self.batch_size}) in ({previous}, "
+                                 f"{self.total_steps}) (after the stage before, before "
+                                 f"total_steps), got {start!r}")
+            if not isinstance(changes, dict):
+                raise ValueError(f"stage {number}: task must be a dict of TaskConfig fields, "
+                                 f"got {changes!r}")
+            outside = sorted(set(changes) - set(TRAINING_ONLY_FIELDS))
+            if outside:
+                raise ValueError(f"stage {number} may change only training-only task fields "
+                                 f"{list(TRAINING_ONLY_FIELDS)}; got {outside}")
+            previous = start
+            try:
+                self.task_config_at(start)  # an invalid value fails here, not mid-run
+            except ValueError as error:
+                raise ValueError(f"stage {number}: {error}") from None
 
     def check_branch_of(self, source: TrainConfig) -> None:
         """A run branched from `source`'s snapshot takes its whole state, so the fields
@@ -139,6 +183,18 @@ class TrainConfig:
                              f"{', '.join(TRAINING_ONLY_FIELDS)}) of the run it branches from; "
                              f"changed: {'; '.join(changed)}")
 
+    def check_task_change_applies(self, source: TrainConfig, env_steps: int) -> None:
+        """A branch at `env_steps` that changes a `task` field which one of its own stages,
+        begun by then, sets again would never train with the change: refused."""
+        begun = enumerate(self.stages[:self.stage_at(env_steps)], 1)
+        retouched = [f"{name} (stage {number})" for number, stage in begun
+                     for name in sorted(stage["task"])
+                     if self.task.get(name) != source.task.get(name)]
+        if retouched:
+            raise ValueError(f"the branch changes task field(s) that a stage begun by "
+                             f"{env_steps} steps sets again, so the change would never apply: "
+                             f"{', '.join(retouched)}; change the stage instead")
+
     @property
     def batch_size(self) -> int:
         return self.num_envs * self.n_steps
@@ -154,6 +210,19 @@ class TrainConfig:
 
     def task_config(self) -> TaskConfig:
         return override(TaskConfig(), **self.task)
+
+    def stage_at(self, env_steps: int) -> int:
+        """The stage an iteration starting at `env_steps` trains in: 0 before the first
+        of `stages`, else its number."""
+        return sum(stage["from_steps"] <= env_steps for stage in self.stages)
+
+    def task_config_at(self, env_steps: int) -> TaskConfig:
+        """The training task of the iteration that starts at `env_steps`: `task`, then the
+        changes of every stage begun by then."""
+        changes = dict(self.task)
+        for stage in self.stages[:self.stage_at(env_steps)]:
+            changes.update(stage["task"])
+        return override(TaskConfig(), **changes)
 
     def to_dict(self) -> dict:
         return asdict(self)
