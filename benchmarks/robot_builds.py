@@ -14,7 +14,8 @@ the median RRT-Connect planning time per move and the largest placement error, p
 paper widths (0.10, 0.22, 0.32 m). Each build also names the first block that, put in the build's
 order onto those before it in the design simulator, does not stay (`first_unsupported_block`):
 such a design needs a temporary support, which the arm does not provide. The summary gives
-the built share of the designs that need none.
+the built share of the designs that need none, and how often the margin check
+(`structure_is_robust`, judged on the structure built) agrees with the arm.
 
 `--block-sizes SPEC` (as `bridgecraft build` takes it, `commands/blocks.py`) offers blocks of
 other lengths: `mixed` draws each case's blocks from 0.08, 0.12 and 0.16 m with the case's
@@ -38,6 +39,7 @@ import numpy as np
 from bridgecraft.commands.blocks import BLOCK_SIZES_HELP, block_spec, scene_for
 from bridgecraft.config import SceneConfig, TaskConfig
 from bridgecraft.design import DesignError
+from bridgecraft.design.robustness import structure_is_robust
 from bridgecraft.design.structure import first_unsupported_block
 from bridgecraft.designers import choose_design, choose_policy_design, make_designer
 from bridgecraft.designers.lookahead import MAX_WIDTH
@@ -68,10 +70,11 @@ def build(width: float, center: float, seed: int, choose, scene: SceneConfig) ->
                 "wall_s": time.perf_counter() - start}
     designed = choice.outcome
     structure = choice.structure
+    robust = structure_is_robust(structure, scene, width, center)  # the check's prediction
     report = Builder(scene, width, center, seed=seed).build(structure)
     return {"width": width, "center": center, "block_lengths": lengths, "design_success": True,
             "design_blocks": designed.blocks_used, "choice": choice.to_dict(),
-            "success": report.success,
+            "robust": robust, "success": report.success,
             "blocks_used": report.blocks_used,
             "placed": sum(p.status.startswith("placed") for p in report.placements),
             "instructions": len(report.placements),
@@ -172,6 +175,8 @@ def main() -> None:
             float(np.mean([r["success"] for r in without_support])) if without_support else None),
         # where the built designs came from: the policy's own, a sample, the fallback
         "random_sources": _by_source(random_rows),
+        # the margin check (design/robustness.py) against the arm, on the structures built
+        "random_robust_agreement": _robust_agreement(random_rows),
         "paper_widths_built": {r["width"]: r["success"] for r in rows[:len(PAPER_WIDTHS)]},
         # the staging camera's length of every staged block before each build, against the
         # model's (read for this figure only)
@@ -191,6 +196,16 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as handle:
             json.dump({"summary": summary, "builds": rows}, handle, indent=2)
+
+
+def _robust_agreement(rows: list[dict]) -> dict:
+    """{"robust built", "robust not built", "not robust built", "not robust not built"}
+    counts, and the share where the check and the arm agree (None without rows)."""
+    counts = {f"{'' if robust else 'not '}robust {'' if built else 'not '}built":
+              sum(r["robust"] == robust and bool(r["success"]) == built for r in rows)
+              for robust in (True, False) for built in (True, False)}
+    agreed = counts["robust built"] + counts["not robust not built"]
+    return {**counts, "agreement": agreed / len(rows) if rows else None}
 
 
 def _by_source(rows: list[dict]) -> dict:

@@ -414,7 +414,8 @@ def table_search() -> str:
 # The design-quality runs' policies alone and with lookahead (`benchmarks/search_designer.py
 # --lookahead W`): the JSON of each on val hard and whole-space cases.
 LOOKAHEAD_FILES = ("docs/results/lookahead_val_{cases}.json",
-                   "docs/results/lookahead_sealed_b100_val_{cases}.json")
+                   "docs/results/lookahead_sealed_b100_val_{cases}.json",
+                   "docs/results/lookahead_sealed_b100_it165_val_{cases}.json")
 
 
 def table_lookahead() -> str:
