@@ -171,12 +171,16 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
     cpus = cpus or os.cpu_count() or 1
     workers = config.workers if config.workers is not None else min(cpus, config.num_envs)
     memory = config.memory_config()
-    iteration, env_steps, wall_clock = 0, 0, 0.0
-    if saved is not None:
-        iteration, env_steps = saved["iteration"], saved["env_steps"]
+    iteration, env_steps, wall_clock = ((saved["iteration"], saved["env_steps"],
+                                         saved["wall_clock_s"]) if saved is not None
+                                        else (0, 0, 0.0))
+
+    def stage_envs():  # the environments of the stage that the next iteration trains in
+        return make_envs(config.num_envs, workers, config.scene_config(),
+                         config.task_config_at(env_steps), ray_address, memory)
+
     stage = config.stage_at(env_steps)
-    envs = make_envs(config.num_envs, workers, config.scene_config(),
-                     config.task_config_at(env_steps), ray_address, memory)
+    envs = stage_envs()
     update_threads = update_threads or cpus
     try:
         if saved is not None:
@@ -186,7 +190,6 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
             torch.set_rng_state(saved["torch_rng"])
             envs.set_state(saved["envs"])
             env_states = saved["envs"]
-            wall_clock = saved["wall_clock_s"]
             obs = envs.observe()
             collector.sync()
         else:
@@ -202,8 +205,7 @@ def train(config: TrainConfig | None, run_dir: str | Path, resume: bool = False,
                 # path as a branch's restart from a checkpoint, without leaving the run.
                 stage = config.stage_at(env_steps)
                 envs.close()
-                envs = make_envs(config.num_envs, workers, config.scene_config(),
-                                 config.task_config_at(env_steps), ray_address, memory)
+                envs = stage_envs()
                 envs.set_state(env_states)
                 obs = envs.observe()
                 envs.set_hard_case_prob(curriculum.p)
