@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -159,7 +160,7 @@ def main() -> None:
                     for designed, measured in r["taken_lengths"]]
     summary = {
         "designer": args.designer,
-        "checkpoint": args.checkpoint if args.designer == "policy" else None,
+        "checkpoint": _as_committed(args.checkpoint) if args.designer == "policy" else None,
         "lookahead": args.lookahead,
         "block_sizes": args.block_sizes,
         "random_widths": args.count,
@@ -196,6 +197,13 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as handle:
             json.dump({"summary": summary, "builds": rows}, handle, indent=2)
+
+
+def _as_committed(path: str) -> str:
+    """The path relative to the working directory where it is inside it: the committed JSON
+    names the repository's file, not one machine's absolute path to it."""
+    resolved = Path(path).resolve()
+    return str(resolved.relative_to(Path.cwd())) if resolved.is_relative_to(Path.cwd()) else path
 
 
 def _robust_agreement(rows: list[dict]) -> dict:

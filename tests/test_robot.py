@@ -25,6 +25,7 @@ from bridgecraft.robot.params import BUILD_PARAMS
 from bridgecraft.robot.perception import (
     DepthCamera,
     detect_blocks,
+    held_top_ends,
     held_top_height,
     top_face,
     top_face_center,
@@ -139,6 +140,32 @@ def test_staging_camera_sees_a_lifted_blocks_top_beyond_the_fingers(robot):
     assert seen is not None and abs(seen - top) < 0.001
     # Nothing at that height elsewhere: no estimate rather than a wrong one.
     assert held_top_height(camera, data, center[:2] + [0.0, 0.3], axis, *arguments) is None
+
+
+def test_bridge_camera_sees_a_raised_decks_ends(robot):
+    """What placing a deck relies on: both ends of the top face of a deck held above the
+    valley, beyond where the fingers would be, found where it is when the hand's model of
+    it is 3 mm off along its length."""
+    model, ids = robot
+    data = mujoco.MjData(model)
+    data.qpos[ids.arm_qpos] = HOME
+    camera = DepthCamera(model, camera="bridge", size=BRIDGE_CAMERA_SIZE)
+    lying = np.empty(4)
+    mujoco.mju_mat2Quat(lying, LYING_ACROSS.astype(float).ravel())
+    center = np.array([0.0, 0.03, SCENE.cliff_height + 0.1])
+    block = ids.block_qpos[1]
+    data.qpos[block:block + 7] = [*center, *lying]
+    mujoco.mj_forward(model, data)
+    axis = np.array([0.0, 1.0, 0.0])
+    top = center[2] + SCENE.block_thickness / 2
+    modelled = center[:2] + [0.0, 0.003]
+    arguments = (SCENE.block_length, SCENE.block_depth, top + 0.002, HELD_TOP_BAND,
+                 HELD_END_FROM, BUILD_PARAMS.held_end_reach, HELD_MIN_POINTS)
+    low, high = held_top_ends(camera, data, modelled, axis, *arguments)
+    assert (low + high) / 2 == pytest.approx(-0.003, abs=0.001)
+    assert high - low == pytest.approx(SCENE.block_length, abs=0.002)
+    # Nothing at that height elsewhere: no estimate rather than a wrong one.
+    assert held_top_ends(camera, data, modelled + [0.0, 0.3], axis, *arguments) == (None, None)
 
 
 def test_ik_round_trip(robot):
@@ -329,25 +356,33 @@ def test_crack_to_close_is_at_the_new_decks_own_end():
     assert builder._crack_next_to(0.1185, seen, builder.scene.block_length) is None
 
 
+def builder_with_blocks(gap: float, poses: list[tuple[float, float, str]]) -> Builder:
+    """A builder whose blocks 0, 1, ... are set directly at (y, z), "upright" or "lying"
+    across the gap, and let settle: the scene a crack-closing skill then acts on."""
+    builder = Builder(SCENE, gap)
+    data, ids = builder.arm.data, builder.arm.ids
+    quats = {"upright": np.empty(4), "lying": np.empty(4)}
+    mujoco.mju_mat2Quat(quats["upright"],
+                        np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]).ravel())
+    mujoco.mju_mat2Quat(quats["lying"], LYING_ACROSS.astype(float).ravel())
+    for block, (y, z, kind) in enumerate(poses):
+        address = ids.block_qpos[block]
+        data.qpos[address:address + 7] = [0.0, y, z, *quats[kind]]
+    mujoco.mj_forward(builder.arm.model, data)
+    builder.arm.wait(0.5)
+    return builder
+
+
 def test_crack_is_pushed_shut_from_the_decks_free_end(monkeypatch):
     """A T bridge's second deck put down 3 mm from the first, over the pillar they share: the
     closed hand, lowered beside the deck's end over the cliff, pushes it against the first.
     The blocks are set in place directly here; only the push is the arm's."""
-    gap = 0.22
-    builder = Builder(SCENE, gap)
-    data, ids = builder.arm.data, builder.arm.ids
     half, deck_z = SCENE.block_length / 2, SCENE.cliff_height + SCENE.block_thickness / 2
-    upright, lying = np.empty(4), np.empty(4)
-    mujoco.mju_mat2Quat(upright, np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]).ravel())
-    mujoco.mju_mat2Quat(lying, LYING_ACROSS.astype(float).ravel())
     crack = 0.003
-    poses = [(0.0, SCENE.block_length / 2, upright), (-half, deck_z, lying),
-             (half + crack, deck_z, lying)]
-    for block, (y, z, quat) in enumerate(poses):
-        address = ids.block_qpos[block]
-        data.qpos[address:address + 7] = [0.0, y, z, *quat]
-    mujoco.mj_forward(builder.arm.model, data)
-    builder.arm.wait(0.5)
+    builder = builder_with_blocks(0.22, [(0.0, SCENE.block_length / 2, "upright"),
+                                         (-half, deck_z, "lying"),
+                                         (half + crack, deck_z, "lying")])
+    data, ids = builder.arm.data, builder.arm.ids
     first_before = data.xpos[ids.block_bodies[1], 1]
 
     def no_slide(*args):
@@ -360,6 +395,28 @@ def test_crack_is_pushed_shut_from_the_decks_free_end(monkeypatch):
     first, second = data.xpos[ids.block_bodies[1:3], 1]
     assert second - first - 2 * half < 0.0015  # the ray test tolerates cracks under 2 mm
     assert abs(first - first_before) < 0.0005  # the first deck is not pushed along
+
+
+def test_a_deck_end_with_a_block_beside_it_is_not_free_to_push():
+    # A deck across an upright and the right cliff, and a block standing on the cliff top
+    # 3 mm from the deck's end: no deck top is seen there, and the fist coming down would
+    # hit the block (as a block leaning on a deck's end face was hit, and the deck fell).
+    half, deck_z = SCENE.block_length / 2, SCENE.cliff_height + SCENE.block_thickness / 2
+    beside = 2 * half + 0.003 + SCENE.block_thickness / 2
+    builder = builder_with_blocks(0.22, [
+        (0.0, SCENE.block_length / 2, "upright"), (half, deck_z, "lying"),
+        (beside, SCENE.cliff_height + SCENE.block_length / 2, "upright")])
+    data, ids = builder.arm.data, builder.arm.ids
+    cracks = builder.cracks
+    intervals = cracks.deck_intervals(BUILD_PARAMS.crack_gap_tolerance)
+    far_end = intervals[-1][1]
+    assert far_end == pytest.approx(2 * half, abs=0.002)
+    assert not cracks.far_end_is_free(far_end, 1.0, intervals, deck_z)
+    # The same end with the block moved beyond the push room is free.
+    address = ids.block_qpos[2]
+    data.qpos[address + 1] = 2 * half + BUILD_PARAMS.push_room + 0.03
+    mujoco.mj_forward(builder.arm.model, data)
+    assert cracks.far_end_is_free(far_end, 1.0, intervals, deck_z)
 
 
 def test_last_cracks_are_pushed_from_the_shorter_sides_free_end(monkeypatch):

@@ -1,6 +1,9 @@
 """The margin check: a structure still succeeds when each block is set down a little off and
 the blocks after it are placed as the arm places them (design/robustness.py)."""
 
+import math
+
+import numpy as np
 import pytest
 from policy_designs import LEANING_CENTER, LEANING_GAP, LEANING_STRUCTURE
 
@@ -121,9 +124,45 @@ def test_the_arms_distances_mirrored_by_the_check_are_the_arms():
 
     mirrors = {"ABUT_RANGE": "abut_range", "ABUT_CLEARANCE": "abut_clearance",
                "CRACK_LIMIT": "crack_limit", "CRACK_MERGE": "crack_gap_tolerance",
-               "PUSH_ROOM": "push_room", "SEEN_TOP_BAND": "top_band"}
+               "PUSH_ROOM": "push_room", "SEEN_TOP_BAND": "top_band",
+               "PUSH_TIP_ABOVE_BOTTOM": "push_tip_above_bottom"}
     for copy, field in mirrors.items():
         assert getattr(robustness, copy) == getattr(BUILD_PARAMS, field), copy
+
+
+# The sealed-deck policy's 0.32 m design (robot benchmark, seed 0): two Ts, a block leaning
+# from each cliff's edge on the end face of the deck beside it. Built, the arm pushed the
+# right deck shut from that end after the last block, knocking the leaning block and the
+# deck into the valley.
+LEANING_ENDS_GAP = 0.32
+LEANING_ENDS = [Instruction(0, -0.10102542802947993, 0.05983289659423125, 90.0),
+                Instruction(1, 0.030034137749632914, 0.05983156190609079, 90.0),
+                Instruction(3, -0.09005116225652302, 0.14467652415380966, 0.0),
+                Instruction(5, -0.20899998268616996, 0.1685549691316569, 25.88956867804957),
+                Instruction(2, 0.03011790287013374, 0.14464028050820887, 0.0),
+                Instruction(4, 0.14906028214231937, 0.16859406295171192, -25.929973244867483)]
+
+
+def test_a_deck_end_a_block_leans_on_is_not_pushed():
+    replay = robustness._ArmLikeReplay(LEANING_ENDS, SCENE, LEANING_ENDS_GAP, 0.0)
+    sim = replay.build({})
+    assert sim.is_success()
+    surfaces = replay._deck_tops(sim, merge=robustness.CRACK_MERGE)
+    (surface,) = surfaces  # the two decks touch: one seen surface
+    # Both of its ends have a leaning block on them: neither may be pushed.
+    assert not replay._far_end_free(sim, surfaces, surface, surface.end, 1.0)
+    assert not replay._far_end_free(sim, surfaces, surface, surface.start, -1.0)
+    sim.place(4, 1.0, 0.5, 0.0)  # the right leaning block put outside the valley: to staging
+    assert replay._far_end_free(sim, surfaces, surface, surface.end, 1.0)
+
+
+def test_highest_over_is_a_blocks_top_over_a_stretch():
+    lying = np.array([0.0, 0.0, 0.145, 1.0, 0.0, 0.0, 0.0])  # x, y, z, quaternion
+    assert robustness._highest_over(lying, 0.06, 0.025, 0.05, 0.07) == pytest.approx(0.17)
+    assert robustness._highest_over(lying, 0.06, 0.025, 0.07, 0.1) is None
+    # Turned 90 degrees (upright), 0.05 m wide and 0.12 m tall around y = 0.
+    turned = np.array([0.0, 0.0, 0.06, math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0])
+    assert robustness._highest_over(turned, 0.06, 0.025, 0.02, 0.05) == pytest.approx(0.12)
 
 
 def test_standing_designs_keeps_the_cases_whose_design_stands():

@@ -44,6 +44,7 @@ import math
 from dataclasses import dataclass
 
 import mujoco
+import numpy as np
 
 from bridgecraft.blueprint import Instruction
 from bridgecraft.config import SceneConfig
@@ -58,6 +59,7 @@ ABUT_CLEARANCE = 0.0005  # m the arm leaves between abutting decks (abut_clearan
 CRACK_LIMIT = 0.0012  # m: a wider crack at a joint is pushed shut (crack_limit)
 CRACK_MERGE = 0.0012  # m: narrower gaps join two decks into one seen surface (crack_gap_tolerance)
 PUSH_ROOM = 0.05  # m beyond a deck's far end that must be free to push it (push_room)
+PUSH_TIP_ABOVE_BOTTOM = 0.008  # m from a deck underside up to the fist tip (push_tip_above_bottom)
 SEEN_TOP_BAND = 0.004  # m about the deck top height where a top face is seen (top_band)
 
 # A deck balanced nearer its edge than the arm's few millimetres of set-down and push error
@@ -277,7 +279,8 @@ class _ArmLikeReplay:
                 sides = sorted([(left.end - left.start, left, closing, left.start, -1.0),
                                 (right.end - right.start, right, -closing, right.end, 1.0)],
                                key=lambda side: side[0])
-                free = [side for side in sides if self._far_end_free(surfaces, *side[3:])]
+                free = [side for side in sides
+                        if self._far_end_free(sim, surfaces, side[1], *side[3:])]
                 if free:
                     push = free[0][1:3]
                     break
@@ -331,10 +334,43 @@ class _ArmLikeReplay:
         `designed_joint`; only the deck level is looked at)."""
         return any(abs(joint - y) < ABUT_RANGE for joint in self.joints)
 
-    def _far_end_free(self, surfaces: list[_Surface], far_end: float, outwards: float) -> bool:
-        """No deck top within PUSH_ROOM beyond `far_end`, where the arm's fist comes down."""
+    def _far_end_free(self, sim: BridgeSim, surfaces: list[_Surface], pushed: _Surface,
+                      far_end: float, outwards: float) -> bool:
+        """No deck top within PUSH_ROOM beyond `far_end`, where the arm's fist comes down,
+        and no other block there above the fist's tip (a block leaning on the end face:
+        the arm's `far_end_is_free`)."""
         low, high = sorted((far_end + outwards * CRACK_LIMIT, far_end + outwards * PUSH_ROOM))
-        return not any(s.start < high and s.end > low for s in surfaces)
+        if any(s.start < high and s.end > low for s in surfaces):
+            return False
+        tip = self.scene.cliff_height + PUSH_TIP_ABOVE_BOTTOM
+        poses = sim.block_poses()
+        for block in range(self.scene.num_blocks):
+            if not sim.active[block] or block in pushed.blocks:
+                continue
+            top = _highest_over(poses[block], self.half[block], self.scene.block_thickness / 2,
+                                low, high)
+            if top is not None and top > tip:
+                return False
+        return True
+
+
+def _highest_over(pose: np.ndarray, half_length: float, half_thickness: float, low: float,
+                  high: float) -> float | None:
+    """The highest z of a block (its planar rectangle, at `pose`) over y in [low, high], or
+    None where it does not reach into that stretch."""
+    angle = math.radians(angle_about_x(pose[3:]))
+    along = np.array([math.cos(angle), math.sin(angle)]) * half_length
+    across = np.array([-math.sin(angle), math.cos(angle)]) * half_thickness
+    centre = np.array([float(pose[1]), float(pose[2])])
+    corners = [centre + a * along + b * across for a, b in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
+    heights = [z for y, z in corners if low <= y <= high]
+    # A convex outline's highest point over a stretch is a corner inside it or where an edge
+    # crosses one of its two ends.
+    for (y0, z0), (y1, z1) in zip(corners, corners[1:] + corners[:1]):
+        for y in (low, high):
+            if min(y0, y1) <= y <= max(y0, y1) and y0 != y1:
+                heights.append(z0 + (z1 - z0) * (y - y0) / (y1 - y0))
+    return max(heights) if heights else None
 
 
 def designed_joints(structure: list[Instruction], scene: SceneConfig) -> list[float]:

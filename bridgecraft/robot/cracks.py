@@ -20,7 +20,7 @@ from bridgecraft.robot.context import BuildContext
 from bridgecraft.robot.grasps import square_top_down_turns
 from bridgecraft.robot.moves import Moves
 from bridgecraft.robot.params import BUILD_PARAMS, BuildParams
-from bridgecraft.robot.perception import deck_intervals
+from bridgecraft.robot.perception import deck_intervals, seen_above
 
 Intervals = list[tuple[float, float]]  # stretches of y where a deck top is seen
 
@@ -105,8 +105,9 @@ class Cracks:
         """After a flat deck `length` long is placed: if the bridge
         camera sees a crack wider than
         `crack_limit` between it and a deck it should touch, push the deck shut from its far
-        end (`push`) where that end is free, else grasp it again where it lies and slide it
-        shut; once. Returns the distance closed (0 if there was no crack).
+        end (`push`) where that end is free, again while a crack stays (`push_attempts`),
+        else grasp it again where it lies and slide it shut, once. Returns the distance
+        closed (0 if there was no crack).
 
         A push, not a grasp: closing the fingers on a deck that rests on pillars shoves it
         and the pillars under it, and a slid deck springs back when let go; a push touches
@@ -125,15 +126,33 @@ class Cracks:
         if not self.designed_joint(near_end, target[2]):
             return 0.0
         far_end = deck_center + np.sign(shift) * -half
-        pushed = False
-        if self.far_end_is_free(far_end, -np.sign(shift), intervals):
-            with contextlib.suppress(MotionError):
-                self.push(far_end, shift, target[2])
-                pushed = True
-        if not pushed:
+        if not self.far_end_is_free(far_end, -np.sign(shift), intervals, target[2]):
             self.moves.slide(np.array([0.0, deck_center, target[2]]), np.array([0.0, shift]),
                              self.params.slide_lift)
-        return abs(shift)
+            return abs(shift)
+        # A push that stops short (the hand lags its target against the deck's friction)
+        # is pushed again, re-measured: nothing leans on the deck yet to make that harmful.
+        closed = 0.0
+        for _ in range(self.params.push_attempts):
+            try:
+                self.push(far_end, shift, target[2])
+            except MotionError:
+                if closed == 0.0:
+                    self.moves.slide(np.array([0.0, deck_center, target[2]]),
+                                     np.array([0.0, shift]), self.params.slide_lift)
+                    closed = abs(shift)
+                break
+            closed += abs(shift)
+            self.moves.go_home()
+            intervals = self.deck_intervals(self.params.crack_gap_tolerance)
+            crack = self.crack_next_to(target[1], intervals, length)
+            if crack is None:
+                break
+            shift, deck_center = crack
+            far_end = deck_center + np.sign(shift) * -half
+            if not self.far_end_is_free(far_end, -np.sign(shift), intervals, target[2]):
+                break
+        return closed
 
     def crack_next_to(self, y: float, intervals: Intervals,
                       length: float) -> tuple[float, float] | None:
@@ -159,13 +178,19 @@ class Cracks:
             return right[0] - clearance, end - half
         return None
 
-    def far_end_is_free(self, end: float, outwards: float, intervals: Intervals) -> bool:
+    def far_end_is_free(self, end: float, outwards: float, intervals: Intervals,
+                        deck_z: float) -> bool:
         """No deck seen (`intervals`) from just beyond the end at y = `end` to `push_room`
         beyond it (a neighbour touching there makes one seen surface with the deck, which
-        reaches in)."""
-        low, high = sorted((end + outwards * self.params.crack_limit,
-                            end + outwards * self.params.push_room))
-        return not any(start < high and stop > low for start, stop in intervals)
+        reaches in), and nothing else there above the fist's tip: a block leaning on the
+        end face is no deck, and the fist coming down would knock it and the deck off."""
+        params = self.params
+        low, high = sorted((end + outwards * params.crack_limit, end + outwards * params.push_room))
+        if any(start < high and stop > low for start, stop in intervals):
+            return False
+        tip = deck_z - self.scene.block_thickness / 2 + params.push_tip_above_bottom
+        return not seen_above(self.context.bridge_camera, self.arm.data, tip, (low, high),
+                              self.scene.block_depth / 2)
 
     # ------------------------------------------------------------------ after the last block
     def close_last_cracks(self) -> list[float]:
@@ -188,7 +213,7 @@ class Cracks:
                                              deck_z)]
             choice = None
             for k, width in cracks:
-                free = (self._free_sides(intervals, k, width)
+                free = (self._free_sides(intervals, k, width, deck_z)
                         if params.crack_limit < width < params.abut_range else [])
                 if free:
                     choice = width, free[0]
@@ -203,15 +228,15 @@ class Cracks:
             closed.append(width)
         return closed
 
-    def _free_sides(self, intervals: Intervals, k: int,
-                    width: float) -> list[tuple[float, float, float]]:
+    def _free_sides(self, intervals: Intervals, k: int, width: float,
+                    deck_z: float) -> list[tuple[float, float, float]]:
         """(length, outer end, shift that closes the crack) of the seen surfaces either
         side of the crack after intervals[k] whose outer end is free, shorter first."""
         closing = width - self.params.abut_clearance
         sides = [(intervals[k][1] - intervals[k][0], intervals[k][0], closing),
                  (intervals[k + 1][1] - intervals[k + 1][0], intervals[k + 1][1], -closing)]
         return [side for side in sorted(sides)
-                if self.far_end_is_free(side[1], -np.sign(side[2]), intervals)]
+                if self.far_end_is_free(side[1], -np.sign(side[2]), intervals, deck_z)]
 
     # ------------------------------------------------------------------ the push
     def push(self, far_end: float, shift: float, deck_z: float) -> None:

@@ -16,7 +16,13 @@ from bridgecraft.robot.grasps import (
     squared_in_hand,
     top_down_across,
 )
-from bridgecraft.robot.perception import BlockEstimate, detect_blocks, held_top_height, top_face
+from bridgecraft.robot.perception import (
+    BlockEstimate,
+    detect_blocks,
+    held_top_ends,
+    held_top_height,
+    top_face,
+)
 
 
 class Moves:
@@ -102,6 +108,35 @@ class Moves:
         center = np.array([*seen[0], seen[1] - half])
         arm.held.offset_position = hand_rotation.T @ (center - hand_position)
 
+    def _see_deck_in_hand(self) -> bool:
+        """Correct the model of where the deck held from above is along its length in the
+        hand from the ends of its top face, seen by the bridge camera beyond the fingers
+        (both, or the one the arm does not hide and the block's length): the grip moves it
+        by millimetres from where the staging camera saw it, and set down that far off, it
+        leaves a crack to the deck it should touch. Whether it was seen."""
+        arm, params = self.arm, self.params
+        hand_position, hand_rotation = arm.grasp_pose()
+        center = hand_position + hand_rotation @ arm.held.offset_position
+        axis = hand_rotation @ arm.held.offset_rotation[:, 0]
+        if abs(axis[2]) > params.deck_sine:
+            return False
+        axis = axis / np.linalg.norm(axis)
+        length = self.context.length_of(arm.held_block)
+        low, high = held_top_ends(self.context.bridge_camera, arm.data, center[:2], axis,
+                                  length, self.scene.block_depth,
+                                  center[2] + self.scene.block_thickness / 2,
+                                  params.held_top_band, params.held_end_from,
+                                  params.held_end_reach, params.held_min_points)
+        if low is None and high is None:
+            return False
+        if low is None or high is None:
+            shift = low + length / 2 if high is None else high - length / 2
+        else:
+            shift = (low + high) / 2
+        center[:2] += axis[:2] * shift
+        arm.held.offset_position = hand_rotation.T @ (center - hand_position)
+        return True
+
     # ------------------------------------------------------------------ place
     def place(self, target_position: np.ndarray, target_rotation: np.ndarray) -> None:
         """Put the held block at (target_position, target_rotation) and let go, trying each
@@ -111,6 +146,7 @@ class Moves:
         # Only a pillar's top face is its end face, which `_see_upright_in_hand` measures;
         # on a leaning block it would find another surface.
         upright = abs(target_rotation[2, 0]) > params.pillar_cosine
+        lying = abs(target_rotation[2, 0]) < params.deck_sine
         last_error = None
         options = [(rotation, move)
                    for rotation in placement_grasps(target_rotation, grasp_in_block,
@@ -131,6 +167,9 @@ class Moves:
                 arm.move_to(pre)
                 if upright and is_sideways(rotation[:, 2], params):  # its top face clear
                     self._see_upright_in_hand()
+                    release = release_pose(rotation)
+                    arm.solve(release, rotation, seed=pre, check_collisions=False)
+                elif lying and self._see_deck_in_hand():
                     release = release_pose(rotation)
                     arm.solve(release, rotation, seed=pre, check_collisions=False)
                 self.set_down(release, rotation)

@@ -39,6 +39,7 @@ class BuildParams:
     push_clearance: float = 0.003  # m the fist stands off the deck's end face before pushing
     push_room: float = 0.05  # m beyond a deck end that must be free of decks to push there
     push_standoff: float = 0.05  # m out from the end face where the fist comes down
+    push_attempts: int = 3  # pushes of a new deck, each re-measured, while its crack stays
     slide_lift: float = 0.004  # m a block is lifted to slide it
     top_band: float = 0.004  # m around a top face's height that counts as that face
     deck_strip_half_width: float = 0.003  # m either side of x = 0 where deck tops are measured
@@ -58,6 +59,8 @@ class BuildParams:
     # ---------------------------------------------------------------- the held block, seen
     held_end_from: float = 0.045  # m from the held block's centre beyond which its top is seen
     held_top_band: float = 0.012  # m around the modelled top face where seen points count
+    held_end_reach: float = 0.01  # m past a held deck's modelled ends where its ends are looked for
+    deck_sine: float = np.sin(np.radians(3.0))  # a long axis this near horizontal: a deck
     held_min_points: int = 50  # fewer seen points leave the hand's model of the block as is
 
 

@@ -154,6 +154,17 @@ def deck_intervals(camera: DepthCamera, data: mujoco.MjData, low: float, high: f
     return [(float(ys[a]), float(ys[b])) for a, b in zip(starts, ends)]
 
 
+def seen_above(camera: DepthCamera, data: mujoco.MjData, height: float,
+               y_range: tuple[float, float], half_depth: float) -> bool:
+    """Whether the camera sees any surface higher than `height` with y in `y_range` and
+    |x| < half_depth: something a hand coming down there to that height would meet."""
+    _, depth = camera.capture(data)
+    points = camera.points(data, depth).reshape(-1, 3)
+    low, high = y_range
+    return bool(np.any((points[:, 2] > height) & (points[:, 1] > low) & (points[:, 1] < high)
+                       & (np.abs(points[:, 0]) < half_depth)))
+
+
 def top_face_center(camera: DepthCamera, data: mujoco.MjData, height: float, band: float,
                     near: np.ndarray, radius: float) -> np.ndarray | None:
     """(x, y) centre of the top face seen at `height` (within `band`) inside the disc of
@@ -184,6 +195,26 @@ def top_face(camera: DepthCamera, data: mujoco.MjData, height: float, band: floa
     face = points[region[:, 0], region[:, 1]]
     low, high = face[:, :2].min(axis=0), face[:, :2].max(axis=0)
     return (low + high) / 2, float(np.median(face[:, 2]))
+
+
+def held_top_ends(camera: DepthCamera, data: mujoco.MjData, center: np.ndarray,
+                  axis: np.ndarray, length: float, width: float, expected_top: float,
+                  band: float, end_from: float, reach: float,
+                  min_points: int) -> tuple[float | None, float | None]:
+    """(nearest, farthest) offset along `axis` from `center` (x, y) of the top face of a block
+    held from above, seen where it sticks out beyond the fingers: from `end_from` to `reach`
+    past where its ends should be, within `band` of `expected_top`. A side with fewer than
+    `min_points` seen (the arm hides it) is None."""
+    _, depth = camera.capture(data)
+    points = camera.points(data, depth).reshape(-1, 3)
+    offset = points[:, :2] - center
+    along = offset @ axis[:2]
+    across = np.abs(offset @ np.array([-axis[1], axis[0]]))
+    near = ((np.abs(along) > end_from) & (np.abs(along) < length / 2 + reach)
+            & (across < width / 2) & (np.abs(points[:, 2] - expected_top) < band))
+    low, high = near & (along < 0), near & (along > 0)
+    return (float(along[low].min()) if low.sum() >= min_points else None,
+            float(along[high].max()) if high.sum() >= min_points else None)
 
 
 def held_top_height(camera: DepthCamera, data: mujoco.MjData, center: np.ndarray,
