@@ -408,15 +408,16 @@ def test_a_deck_end_with_a_block_beside_it_is_not_free_to_push():
         (beside, SCENE.cliff_height + SCENE.block_length / 2, "upright")])
     data, ids = builder.arm.data, builder.arm.ids
     cracks = builder.cracks
-    intervals = cracks.deck_intervals(BUILD_PARAMS.crack_gap_tolerance)
+    seen = cracks.look()
+    intervals = cracks.deck_intervals(BUILD_PARAMS.crack_gap_tolerance, seen)
     far_end = intervals[-1][1]
     assert far_end == pytest.approx(2 * half, abs=0.002)
-    assert not cracks.far_end_is_free(far_end, 1.0, intervals, deck_z)
+    assert not cracks.far_end_is_free(far_end, 1.0, intervals, deck_z, seen)
     # The same end with the block moved beyond the push room is free.
     address = ids.block_qpos[2]
     data.qpos[address + 1] = 2 * half + BUILD_PARAMS.push_room + 0.03
     mujoco.mj_forward(builder.arm.model, data)
-    assert cracks.far_end_is_free(far_end, 1.0, intervals, deck_z)
+    assert cracks.far_end_is_free(far_end, 1.0, intervals, deck_z, cracks.look())
 
 
 def test_last_cracks_are_pushed_from_the_shorter_sides_free_end(monkeypatch):
@@ -427,7 +428,7 @@ def test_last_cracks_are_pushed_from_the_shorter_sides_free_end(monkeypatch):
     builder.physical = {0: 0, 1: 1, 2: 2}
     monkeypatch.setattr(builder, "_go_home", lambda: None)
     view = {"seen": [(-0.18, -0.0605), (-0.058, 0.18)]}
-    monkeypatch.setattr(builder, "_deck_intervals", lambda tolerance: view["seen"])
+    monkeypatch.setattr(builder, "_deck_intervals", lambda tolerance, seen: view["seen"])
     pushes = []
 
     def push(far_end, shift, deck_z):
@@ -448,8 +449,8 @@ def test_a_leaning_blocks_top_is_no_deck_to_push(monkeypatch):
     builder.physical = {0: 0, 1: 1, 2: 2}
     monkeypatch.setattr(builder, "_go_home", lambda: None)
     seen = [(-0.136, -0.049), (0.061, 0.0766), (0.0806, 0.200)]
-    monkeypatch.setattr(builder, "_top_intervals", lambda height, tolerance: seen)
-    assert builder._deck_intervals(0.001) == [seen[0], seen[2]]
+    monkeypatch.setattr(builder, "_top_intervals", lambda height, tolerance, points: seen)
+    assert builder._deck_intervals(0.001, None) == [seen[0], seen[2]]
     monkeypatch.setattr(builder, "_push", lambda *args: pytest.fail(f"pushed {args}"))
     assert builder.close_last_cracks() == []
 
@@ -564,7 +565,7 @@ def test_only_the_blueprints_joints_are_closed(monkeypatch):
     assert joint == pytest.approx([first.y + half + 0.0004, deck_z])
     builder = Builder(SCENE, width, center=center)
     seen_first = [(first.y - half, first.y + half)]
-    monkeypatch.setattr(builder, "_deck_intervals", lambda tolerance: seen_first)
+    monkeypatch.setattr(builder, "_deck_intervals", lambda tolerance, seen: seen_first)
     target = np.array([0.0, second.y, deck_z])
     builder.joints = deck_joints([first, second], SCENE)
     length = builder.scene.block_length

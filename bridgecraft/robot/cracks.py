@@ -20,7 +20,7 @@ from bridgecraft.robot.context import BuildContext
 from bridgecraft.robot.grasps import square_top_down_turns
 from bridgecraft.robot.moves import Moves
 from bridgecraft.robot.params import BUILD_PARAMS, BuildParams
-from bridgecraft.robot.perception import deck_intervals, seen_above
+from bridgecraft.robot.perception import deck_intervals, seen_above, seen_points
 
 Intervals = list[tuple[float, float]]  # stretches of y where a deck top is seen
 
@@ -51,24 +51,27 @@ class Cracks:
         self.arm, self.params, self.scene = context.arm, context.params, context.scene
 
     # ------------------------------------------------------------------ seeing decks
-    def deck_intervals(self, gap_tolerance: float) -> Intervals:
-        """The stretches of y where the bridge camera sees a top face at the deck height,
-        those at least `deck_seen_fraction` of the shortest block on offer long: a leaning
-        block's top crosses that height over a centimetre or two, and it is no deck to close
-        a joint with."""
+    def look(self) -> np.ndarray:
+        """What the bridge camera sees now (`seen_points`), for the tests below."""
+        return seen_points(self.context.bridge_camera, self.arm.data)
+
+    def deck_intervals(self, gap_tolerance: float, seen: np.ndarray) -> Intervals:
+        """The stretches of y where the bridge camera sees (`seen`, a `look`) a top face at
+        the deck height, those at least `deck_seen_fraction` of the shortest block on offer
+        long: a leaning block's top crosses that height over a centimetre or two, and it is
+        no deck to close a joint with."""
         deck_top = self.scene.cliff_height + self.scene.block_thickness
         shortest = self.params.deck_seen_fraction * min(self.scene.lengths)
-        return [(start, end) for start, end in self.top_intervals(deck_top, gap_tolerance)
+        return [(start, end) for start, end in self.top_intervals(deck_top, gap_tolerance, seen)
                 if end - start >= shortest]
 
-    def top_intervals(self, height: float, gap_tolerance: float) -> Intervals:
+    def top_intervals(self, height: float, gap_tolerance: float, seen: np.ndarray) -> Intervals:
         # Only top faces at `height` (end faces seen obliquely would fill the cracks in), and
         # only near the plane of the success rays (a deck turned a little about z has ends
         # that reach further at its edges than where the rays are).
         band = self.params.top_band
-        return deck_intervals(self.context.bridge_camera, self.arm.data, height - band,
-                              height + band, self.params.deck_strip_half_width,
-                              gap_tolerance=gap_tolerance)
+        return deck_intervals(seen, height - band, height + band,
+                              self.params.deck_strip_half_width, gap_tolerance=gap_tolerance)
 
     def designed_joint(self, y: float, z: float) -> bool:
         """Whether the blueprint has a joint between decks within `abut_range` of y at the
@@ -85,7 +88,7 @@ class Cracks:
         if kind_of(angle) != "deck":
             return target
         reach, clearance = self.params.abut_range, self.params.abut_clearance
-        intervals = self.deck_intervals(self.params.deck_gap_tolerance)
+        intervals = self.deck_intervals(self.params.deck_gap_tolerance, self.look())
         half = length / 2
         left_end, right_end = target[1] - half, target[1] + half
         shift_left = [end + clearance - left_end for _, end in intervals
@@ -116,7 +119,8 @@ class Cracks:
         if kind_of(angle) != "deck":
             return 0.0
         self.moves.go_home()  # out of the bridge camera's view
-        intervals = self.deck_intervals(self.params.crack_gap_tolerance)
+        seen = self.look()
+        intervals = self.deck_intervals(self.params.crack_gap_tolerance, seen)
         crack = self.crack_next_to(target[1], intervals, length)
         if crack is None:
             return 0.0
@@ -125,33 +129,29 @@ class Cracks:
         near_end = deck_center + np.sign(shift) * half
         if not self.designed_joint(near_end, target[2]):
             return 0.0
-        far_end = deck_center + np.sign(shift) * -half
-        if not self.far_end_is_free(far_end, -np.sign(shift), intervals, target[2]):
-            self.moves.slide(np.array([0.0, deck_center, target[2]]), np.array([0.0, shift]),
-                             self.params.slide_lift)
-            return abs(shift)
         # A push that stops short (the hand lags its target against the deck's friction)
         # is pushed again, re-measured: nothing leans on the deck yet to make that harmful.
         closed = 0.0
         for _ in range(self.params.push_attempts):
+            far_end = deck_center - np.sign(shift) * half
+            if not self.far_end_is_free(far_end, -np.sign(shift), intervals, target[2], seen):
+                break
             try:
                 self.push(far_end, shift, target[2])
             except MotionError:
-                if closed == 0.0:
-                    self.moves.slide(np.array([0.0, deck_center, target[2]]),
-                                     np.array([0.0, shift]), self.params.slide_lift)
-                    closed = abs(shift)
                 break
             closed += abs(shift)
             self.moves.go_home()
-            intervals = self.deck_intervals(self.params.crack_gap_tolerance)
+            seen = self.look()
+            intervals = self.deck_intervals(self.params.crack_gap_tolerance, seen)
             crack = self.crack_next_to(target[1], intervals, length)
             if crack is None:
                 break
             shift, deck_center = crack
-            far_end = deck_center + np.sign(shift) * -half
-            if not self.far_end_is_free(far_end, -np.sign(shift), intervals, target[2]):
-                break
+        if closed == 0.0:  # not pushed: its far end is not free, or out of reach
+            self.moves.slide(np.array([0.0, deck_center, target[2]]), np.array([0.0, shift]),
+                             self.params.slide_lift)
+            closed = abs(shift)
         return closed
 
     def crack_next_to(self, y: float, intervals: Intervals,
@@ -179,18 +179,18 @@ class Cracks:
         return None
 
     def far_end_is_free(self, end: float, outwards: float, intervals: Intervals,
-                        deck_z: float) -> bool:
+                        deck_z: float, seen: np.ndarray) -> bool:
         """No deck seen (`intervals`) from just beyond the end at y = `end` to `push_room`
         beyond it (a neighbour touching there makes one seen surface with the deck, which
-        reaches in), and nothing else there above the fist's tip: a block leaning on the
-        end face is no deck, and the fist coming down would knock it and the deck off."""
+        reaches in), and nothing else seen there (`seen`, the look `intervals` came from)
+        above the fist's tip: a block leaning on the end face is no deck, and the fist
+        coming down would knock it and the deck off."""
         params = self.params
         low, high = sorted((end + outwards * params.crack_limit, end + outwards * params.push_room))
         if any(start < high and stop > low for start, stop in intervals):
             return False
         tip = deck_z - self.scene.block_thickness / 2 + params.push_tip_above_bottom
-        return not seen_above(self.context.bridge_camera, self.arm.data, tip, (low, high),
-                              self.scene.block_depth / 2)
+        return not seen_above(seen, tip, (low, high), self.scene.block_depth / 2)
 
     # ------------------------------------------------------------------ after the last block
     def close_last_cracks(self) -> list[float]:
@@ -206,14 +206,15 @@ class Cracks:
                 self.moves.go_home()  # out of the bridge camera's view
             except MotionError:
                 break
-            intervals = self.deck_intervals(params.crack_gap_tolerance)
+            seen = self.look()
+            intervals = self.deck_intervals(params.crack_gap_tolerance, seen)
             cracks = [(k, intervals[k + 1][0] - intervals[k][1])
                       for k in range(len(intervals) - 1)
                       if self.designed_joint((intervals[k][1] + intervals[k + 1][0]) / 2,
                                              deck_z)]
             choice = None
             for k, width in cracks:
-                free = (self._free_sides(intervals, k, width, deck_z)
+                free = (self._free_sides(intervals, k, width, deck_z, seen)
                         if params.crack_limit < width < params.abut_range else [])
                 if free:
                     choice = width, free[0]
@@ -228,15 +229,15 @@ class Cracks:
             closed.append(width)
         return closed
 
-    def _free_sides(self, intervals: Intervals, k: int, width: float,
-                    deck_z: float) -> list[tuple[float, float, float]]:
+    def _free_sides(self, intervals: Intervals, k: int, width: float, deck_z: float,
+                    seen: np.ndarray) -> list[tuple[float, float, float]]:
         """(length, outer end, shift that closes the crack) of the seen surfaces either
         side of the crack after intervals[k] whose outer end is free, shorter first."""
         closing = width - self.params.abut_clearance
         sides = [(intervals[k][1] - intervals[k][0], intervals[k][0], closing),
                  (intervals[k + 1][1] - intervals[k + 1][0], intervals[k + 1][1], -closing)]
         return [side for side in sorted(sides)
-                if self.far_end_is_free(side[1], -np.sign(side[2]), intervals, deck_z)]
+                if self.far_end_is_free(side[1], -np.sign(side[2]), intervals, deck_z, seen)]
 
     # ------------------------------------------------------------------ the push
     def push(self, far_end: float, shift: float, deck_z: float) -> None:

@@ -117,9 +117,7 @@ class Moves:
         arm, params = self.arm, self.params
         hand_position, hand_rotation = arm.grasp_pose()
         center = hand_position + hand_rotation @ arm.held.offset_position
-        axis = hand_rotation @ arm.held.offset_rotation[:, 0]
-        if abs(axis[2]) > params.deck_sine:
-            return False
+        axis = hand_rotation @ arm.held.offset_rotation[:, 0]  # horizontal: `place` checks
         axis = axis / np.linalg.norm(axis)
         length = self.context.length_of(arm.held_block)
         low, high = held_top_ends(self.context.bridge_camera, arm.data, center[:2], axis,

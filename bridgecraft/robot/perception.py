@@ -138,12 +138,18 @@ def detect_blocks(camera: DepthCamera, data: mujoco.MjData,
     return estimates
 
 
-def deck_intervals(camera: DepthCamera, data: mujoco.MjData, low: float, high: float,
-                   half_depth: float, gap_tolerance: float) -> list[tuple[float, float]]:
-    """Extents in y of the block surfaces seen between heights `low` and `high` in the strip
-    |x| < half_depth (the deck level of the bridge), merged across gaps < gap_tolerance."""
+def seen_points(camera: DepthCamera, data: mujoco.MjData) -> np.ndarray:
+    """(N, 3) world points of one capture: one look that several tests of the scene share
+    (a 960 x 1280 capture costs about a third of a second here)."""
     _, depth = camera.capture(data)
-    points = camera.points(data, depth).reshape(-1, 3)
+    return camera.points(data, depth).reshape(-1, 3)
+
+
+def deck_intervals(points: np.ndarray, low: float, high: float, half_depth: float,
+                   gap_tolerance: float) -> list[tuple[float, float]]:
+    """Extents in y of the block surfaces among `points` (`seen_points`) between heights
+    `low` and `high` in the strip |x| < half_depth (the deck level of the bridge), merged
+    across gaps < gap_tolerance."""
     keep = (points[:, 2] > low) & (points[:, 2] < high) & (np.abs(points[:, 0]) < half_depth)
     ys = np.sort(points[keep, 1])
     if len(ys) == 0:
@@ -154,12 +160,10 @@ def deck_intervals(camera: DepthCamera, data: mujoco.MjData, low: float, high: f
     return [(float(ys[a]), float(ys[b])) for a, b in zip(starts, ends)]
 
 
-def seen_above(camera: DepthCamera, data: mujoco.MjData, height: float,
-               y_range: tuple[float, float], half_depth: float) -> bool:
-    """Whether the camera sees any surface higher than `height` with y in `y_range` and
-    |x| < half_depth: something a hand coming down there to that height would meet."""
-    _, depth = camera.capture(data)
-    points = camera.points(data, depth).reshape(-1, 3)
+def seen_above(points: np.ndarray, height: float, y_range: tuple[float, float],
+               half_depth: float) -> bool:
+    """Whether any of `points` (`seen_points`) is higher than `height` with y in `y_range`
+    and |x| < half_depth: something a hand coming down there to that height would meet."""
     low, high = y_range
     return bool(np.any((points[:, 2] > height) & (points[:, 1] > low) & (points[:, 1] < high)
                        & (np.abs(points[:, 0]) < half_depth)))
