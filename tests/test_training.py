@@ -284,6 +284,9 @@ def test_ppg_learns_narrow_gaps(tmp_path):
     config = TrainConfig(algo="ppg", num_envs=16, n_steps=32, n_minibatches=4, n_epochs=4,
                          lr=1e-3, curriculum=False, task=NARROW, seed=0, workers=2,
                          total_steps=60 * 16 * 32, checkpoint_every=100, eval_every=0)
+    # The untrained weights from a fixed seed: from whatever RNG state the tests run before
+    # it in the same worker left, one draw solved 0.88 of these gaps untrained.
+    torch.manual_seed(config.seed)
     untrained = evaluate(make_policy(config), config.scene_config(), config.task_config(),
                          cases="all", episodes=50, seed=123)
     train(config, tmp_path, progress=False)
