@@ -25,7 +25,7 @@ from bridgecraft.robot.params import BUILD_PARAMS
 from bridgecraft.robot.perception import (
     DepthCamera,
     detect_blocks,
-    held_top_ends,
+    held_top_face,
     held_top_height,
     top_face,
     top_face_center,
@@ -142,30 +142,40 @@ def test_staging_camera_sees_a_lifted_blocks_top_beyond_the_fingers(robot):
     assert held_top_height(camera, data, center[:2] + [0.0, 0.3], axis, *arguments) is None
 
 
-def test_bridge_camera_sees_a_raised_decks_ends(robot):
-    """What placing a deck relies on: both ends of the top face of a deck held above the
-    valley, beyond where the fingers would be, found where it is when the hand's model of
-    it is 3 mm off along its length."""
+def test_bridge_camera_sees_a_raised_decks_ends_and_tilt(robot):
+    """What placing a deck relies on: the top face of a deck held above the valley, beyond
+    where the fingers would be, found where it is when the hand's model of it is 3 mm off
+    along its length and level while the deck is tilted 1.5 degrees along its length and 3
+    across it (as the grip leaves it, traced): both ends, the face's normal and its height
+    over the modelled centre."""
     model, ids = robot
     data = mujoco.MjData(model)
     data.qpos[ids.arm_qpos] = HOME
     camera = DepthCamera(model, camera="bridge", size=BRIDGE_CAMERA_SIZE)
-    lying = np.empty(4)
-    mujoco.mju_mat2Quat(lying, LYING_ACROSS.astype(float).ravel())
+    pitch, roll = np.radians(1.5), np.radians(3.0)
+    tilt = (np.array([[1, 0, 0], [0, np.cos(pitch), -np.sin(pitch)],
+                      [0, np.sin(pitch), np.cos(pitch)]])  # the +y end up
+            @ np.array([[np.cos(roll), 0, np.sin(roll)], [0, 1, 0],
+                        [-np.sin(roll), 0, np.cos(roll)]]))  # the -x edge up
+    tilted = np.empty(4)
+    mujoco.mju_mat2Quat(tilted, (tilt @ LYING_ACROSS).astype(float).ravel())
     center = np.array([0.0, 0.03, SCENE.cliff_height + 0.1])
     block = ids.block_qpos[1]
-    data.qpos[block:block + 7] = [*center, *lying]
+    data.qpos[block:block + 7] = [*center, *tilted]
     mujoco.mj_forward(model, data)
     axis = np.array([0.0, 1.0, 0.0])
     top = center[2] + SCENE.block_thickness / 2
     modelled = center[:2] + [0.0, 0.003]
     arguments = (SCENE.block_length, SCENE.block_depth, top + 0.002, HELD_TOP_BAND,
                  HELD_END_FROM, BUILD_PARAMS.held_end_reach, HELD_MIN_POINTS)
-    low, high = held_top_ends(camera, data, modelled, axis, *arguments)
-    assert (low + high) / 2 == pytest.approx(-0.003, abs=0.001)
-    assert high - low == pytest.approx(SCENE.block_length, abs=0.002)
+    seen = held_top_face(camera, data, modelled, axis, *arguments)
+    assert (seen.low + seen.high) / 2 == pytest.approx(-0.003, abs=0.001)
+    assert seen.high - seen.low == pytest.approx(SCENE.block_length, abs=0.003)
+    assert seen.normal @ (tilt @ [0.0, 0.0, 1.0]) > np.cos(np.radians(0.2))
+    assert seen.height == pytest.approx(top + 0.003 * np.tan(pitch), abs=0.0005)
     # Nothing at that height elsewhere: no estimate rather than a wrong one.
-    assert held_top_ends(camera, data, modelled + [0.0, 0.3], axis, *arguments) == (None, None)
+    elsewhere = held_top_face(camera, data, modelled + [0.0, 0.3], axis, *arguments)
+    assert (elsewhere.low, elsewhere.high, elsewhere.normal) == (None, None, None)
 
 
 def test_ik_round_trip(robot):

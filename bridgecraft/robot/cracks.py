@@ -196,10 +196,13 @@ class Cracks:
     def close_last_cracks(self) -> list[float]:
         """Push shut the cracks that placing later decks opened between earlier ones,
         leftmost first, re-measuring after each push. Of the two seen surfaces beside a
-        crack, the shorter whose outer end is free is pushed. Returns the widths of the
+        crack, the shorter whose outer end is free is pushed. A joint pushed
+        `push_attempts` times is left as it is: a crack that pushes do not close would
+        otherwise take every turn from the cracks beside it. Returns the widths of the
         cracks pushed; stops at the first move that fails."""
         params = self.params
         closed = []
+        pushed_at: list[float] = []  # where each push's crack was
         deck_z = self.scene.cliff_height + self.scene.block_thickness / 2
         for _ in range(len(self.context.physical)):
             try:
@@ -214,19 +217,23 @@ class Cracks:
                                              deck_z)]
             choice = None
             for k, width in cracks:
+                at = (intervals[k][1] + intervals[k + 1][0]) / 2
+                tried = sum(abs(at - earlier) < params.abut_range for earlier in pushed_at)
                 free = (self._free_sides(intervals, k, width, deck_z, seen)
-                        if params.crack_limit < width < params.abut_range else [])
+                        if params.crack_limit < width < params.abut_range
+                        and tried < params.push_attempts else [])
                 if free:
-                    choice = width, free[0]
+                    choice = width, at, free[0]
                     break
             if choice is None:
                 break
-            width, (_, far_end, shift) = choice
+            width, at, (_, far_end, shift) = choice
             try:
                 self.push(far_end, shift, deck_z)
             except MotionError:
                 break
             closed.append(width)
+            pushed_at.append(at)
         return closed
 
     def _free_sides(self, intervals: Intervals, k: int, width: float, deck_z: float,

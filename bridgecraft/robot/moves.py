@@ -19,7 +19,7 @@ from bridgecraft.robot.grasps import (
 from bridgecraft.robot.perception import (
     BlockEstimate,
     detect_blocks,
-    held_top_ends,
+    held_top_face,
     held_top_height,
     top_face,
 )
@@ -109,29 +109,41 @@ class Moves:
         arm.held.offset_position = hand_rotation.T @ (center - hand_position)
 
     def _see_deck_in_hand(self) -> bool:
-        """Correct the model of where the deck held from above is along its length in the
-        hand from the ends of its top face, seen by the bridge camera beyond the fingers
-        (both, or the one the arm does not hide and the block's length): the grip moves it
-        by millimetres from where the staging camera saw it, and set down that far off, it
-        leaves a crack to the deck it should touch. Whether it was seen."""
+        """Correct the model of the deck held from above from its top face, seen by the
+        bridge camera beyond the fingers: where it is along its length (both ends, or the
+        one the arm does not hide and the block's length) and, where both ends are seen,
+        its height and how it is tilted. The grip moves a deck by millimetres along its
+        length and tilts it by degrees (1.5 along it and 3 across it, traced); set down that
+        far off, or one edge first, it comes to rest millimetres from the deck it should
+        touch. Whether it was seen."""
         arm, params = self.arm, self.params
         hand_position, hand_rotation = arm.grasp_pose()
         center = hand_position + hand_rotation @ arm.held.offset_position
-        axis = hand_rotation @ arm.held.offset_rotation[:, 0]  # horizontal: `place` checks
-        axis = axis / np.linalg.norm(axis)
+        axis = hand_rotation @ arm.held.offset_rotation[:, 0]  # near horizontal: `place` checks
+        level = np.array([axis[0], axis[1], 0.0]) / np.linalg.norm(axis[:2])
         length = self.context.length_of(arm.held_block)
-        low, high = held_top_ends(self.context.bridge_camera, arm.data, center[:2], axis,
-                                  length, self.scene.block_depth,
-                                  center[2] + self.scene.block_thickness / 2,
-                                  params.held_top_band, params.held_end_from,
-                                  params.held_end_reach, params.held_min_points)
-        if low is None and high is None:
+        half_thickness = self.scene.block_thickness / 2
+        top = held_top_face(self.context.bridge_camera, arm.data, center[:2], level, length,
+                            self.scene.block_depth, center[2] + half_thickness,
+                            params.held_top_band, params.held_end_from,
+                            params.held_end_reach, params.held_min_points)
+        if top.low is None and top.high is None:
             return False
-        if low is None or high is None:
-            shift = low + length / 2 if high is None else high - length / 2
+        if top.low is None or top.high is None:
+            shift = top.low + length / 2 if top.high is None else top.high - length / 2
         else:
-            shift = (low + high) / 2
-        center[:2] += axis[:2] * shift
+            shift = (top.low + top.high) / 2
+        center += level * shift
+        if top.normal is not None:
+            rise = -(top.normal[:2] @ level[:2]) / top.normal[2]  # along the length, per m
+            center[2] = top.height + rise * shift - half_thickness
+            # Turn the model by the least rotation that takes the normal of its top face (of
+            # the block's axes across its length, the one nearest to up) to the seen face's.
+            across = hand_rotation @ arm.held.offset_rotation[:, 1:]
+            up = max((sign * across[:, k] for k in range(2) for sign in (1.0, -1.0)),
+                     key=lambda direction: direction[2])
+            arm.held.offset_rotation = (hand_rotation.T @ _turn_onto(up, top.normal)
+                                        @ hand_rotation @ arm.held.offset_rotation)
         arm.held.offset_position = hand_rotation.T @ (center - hand_position)
         return True
 
@@ -167,9 +179,16 @@ class Moves:
                     self._see_upright_in_hand()
                     release = release_pose(rotation)
                     arm.solve(release, rotation, seed=pre, check_collisions=False)
-                elif lying and self._see_deck_in_hand():
-                    release = release_pose(rotation)
-                    arm.solve(release, rotation, seed=pre, check_collisions=False)
+                elif lying:
+                    modelled = arm.held.offset_rotation
+                    if self._see_deck_in_hand():
+                        # The hand turns so that the deck, as now seen, is set down as planned,
+                        # here, above the structure: turning on the way down swings the
+                        # deck's ends by millimetres, onto the neighbour it is to touch.
+                        rotation = rotation @ modelled @ arm.held.offset_rotation.T
+                        release = release_pose(rotation)
+                        arm.solve(release, rotation, seed=pre, check_collisions=False)
+                        arm.move_line(pre_position, rotation)
                 self.set_down(release, rotation)
                 arm.let_go()
             except MotionError as error:
@@ -228,3 +247,16 @@ class Moves:
             arm.grip(False)
         arm.move_line(moved + [0, 0, params.approach_distance], rotation)
         arm.wait(params.settle_after_place)
+
+
+def _turn_onto(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """The least rotation that takes the unit vector `start` to the unit vector `end`
+    (less than a right angle apart)."""
+    axis = np.cross(start, end)
+    sine, cosine = np.linalg.norm(axis), float(start @ end)
+    if sine < 1e-12:
+        return np.eye(3)
+    axis /= sine
+    cross = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
+                      [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + sine * cross + (1.0 - cosine) * cross @ cross

@@ -39,7 +39,7 @@ class BuildParams:
     push_clearance: float = 0.003  # m the fist stands off the deck's end face before pushing
     push_room: float = 0.05  # m beyond a deck end that must be free of decks to push there
     push_standoff: float = 0.05  # m out from the end face where the fist comes down
-    push_attempts: int = 3  # pushes of a new deck, each re-measured, while its crack stays
+    push_attempts: int = 3  # pushes of a joint's crack, each re-measured, while it stays
     slide_lift: float = 0.004  # m a block is lifted to slide it
     top_band: float = 0.004  # m around a top face's height that counts as that face
     deck_strip_half_width: float = 0.003  # m either side of x = 0 where deck tops are measured

@@ -29,6 +29,7 @@ MAX_HEIGHT = 0.08  # m: above this it is not a lying block (the arm, say)
 MIN_PIXELS = 150  # smaller regions are noise or slivers
 EDGE_MARGIN = 0.3  # fraction of a region's extent ignored at its rim when fitting the top face
 TOP_FACE_BAND = 0.003  # m around the top face's height where points are on that face
+PLANE_OUTLIER = 0.0005  # m off a first fitted plane where a seen point is not on the face
 
 
 @dataclass(frozen=True)
@@ -201,24 +202,51 @@ def top_face(camera: DepthCamera, data: mujoco.MjData, height: float, band: floa
     return (low + high) / 2, float(np.median(face[:, 2]))
 
 
-def held_top_ends(camera: DepthCamera, data: mujoco.MjData, center: np.ndarray,
+@dataclass(frozen=True)
+class HeldTop:
+    """The top face of a block held from above, seen beyond the fingers, along its modelled
+    long axis from the modelled centre: where its ends are (None for a side the arm hides)
+    and, where both ends are seen, the face's plane."""
+    low: float | None  # m along the axis to the nearer end (negative)
+    high: float | None  # m along the axis to the farther end
+    normal: np.ndarray | None  # (3,) the top face's upward unit normal, world frame
+    height: float | None  # m, the top face's height over the modelled centre
+
+
+def held_top_face(camera: DepthCamera, data: mujoco.MjData, center: np.ndarray,
                   axis: np.ndarray, length: float, width: float, expected_top: float,
-                  band: float, end_from: float, reach: float,
-                  min_points: int) -> tuple[float | None, float | None]:
-    """(nearest, farthest) offset along `axis` from `center` (x, y) of the top face of a block
-    held from above, seen where it sticks out beyond the fingers: from `end_from` to `reach`
-    past where its ends should be, within `band` of `expected_top`. A side with fewer than
-    `min_points` seen (the arm hides it) is None."""
+                  band: float, end_from: float, reach: float, min_points: int) -> HeldTop:
+    """The top face (`HeldTop`) of a block held from above with `center` (x, y) and its long
+    side along the horizontal unit `axis`, seen where it sticks out beyond the fingers: from
+    `end_from` to `reach` past where its ends should be, within `width` / 2 across, within
+    `band` of `expected_top`. A side with fewer than `min_points` seen is hidden. The plane
+    is fitted over both sides, then again without the points more than `PLANE_OUTLIER` off
+    it (pixels at the face's rim), and kept if `min_points` remain; from one side alone, of
+    which the arm may hide half, the tilt would rest on a 1-2 cm stretch."""
     _, depth = camera.capture(data)
     points = camera.points(data, depth).reshape(-1, 3)
     offset = points[:, :2] - center
     along = offset @ axis[:2]
-    across = np.abs(offset @ np.array([-axis[1], axis[0]]))
+    across = offset @ np.array([-axis[1], axis[0]])
     near = ((np.abs(along) > end_from) & (np.abs(along) < length / 2 + reach)
-            & (across < width / 2) & (np.abs(points[:, 2] - expected_top) < band))
+            & (np.abs(across) < width / 2) & (np.abs(points[:, 2] - expected_top) < band))
     low, high = near & (along < 0), near & (along > 0)
-    return (float(along[low].min()) if low.sum() >= min_points else None,
-            float(along[high].max()) if high.sum() >= min_points else None)
+    seen_low, seen_high = low.sum() >= min_points, high.sum() >= min_points
+    normal = height = None
+    if seen_low and seen_high:
+        design = np.stack([np.ones(near.sum()), along[near], across[near]], axis=1)
+        heights = points[near, 2]
+        plane, *_ = np.linalg.lstsq(design, heights, rcond=None)
+        kept = np.abs(design @ plane - heights) < PLANE_OUTLIER
+        if kept.sum() >= min_points:  # else no one plane: something besides the face
+            plane, *_ = np.linalg.lstsq(design[kept], heights[kept], rcond=None)
+            height, rise_along, rise_across = (float(v) for v in plane)
+            across_axis = np.array([-axis[1], axis[0], 0.0])
+            normal = (np.array([0.0, 0.0, 1.0]) - rise_along * np.array([axis[0], axis[1], 0.0])
+                      - rise_across * across_axis)
+            normal /= np.linalg.norm(normal)
+    return HeldTop(float(along[low].min()) if seen_low else None,
+                   float(along[high].max()) if seen_high else None, normal, height)
 
 
 def held_top_height(camera: DepthCamera, data: mujoco.MjData, center: np.ndarray,
