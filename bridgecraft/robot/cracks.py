@@ -129,8 +129,8 @@ class Cracks:
         near_end = deck_center + np.sign(shift) * half
         if not self.designed_joint(near_end, target[2]):
             return 0.0
-        # A push that stops short (the hand lags its target against the deck's friction)
-        # is pushed again, re-measured: nothing leans on the deck yet to make that harmful.
+        # A crack a push left (a deck on one pillar tips it and comes back with it as the
+        # fist leaves) is pushed again, re-measured: nothing leans on the deck yet.
         closed = 0.0
         for _ in range(self.params.push_attempts):
             far_end = deck_center - np.sign(shift) * half
@@ -211,13 +211,12 @@ class Cracks:
                 break
             seen = self.look()
             intervals = self.deck_intervals(params.crack_gap_tolerance, seen)
-            cracks = [(k, intervals[k + 1][0] - intervals[k][1])
+            cracks = [(k, intervals[k + 1][0] - intervals[k][1], at)
                       for k in range(len(intervals) - 1)
-                      if self.designed_joint((intervals[k][1] + intervals[k + 1][0]) / 2,
-                                             deck_z)]
+                      for at in [(intervals[k][1] + intervals[k + 1][0]) / 2]
+                      if self.designed_joint(at, deck_z)]
             choice = None
-            for k, width in cracks:
-                at = (intervals[k][1] + intervals[k + 1][0]) / 2
+            for k, width, at in cracks:
                 tried = sum(abs(at - earlier) < params.abut_range for earlier in pushed_at)
                 free = (self._free_sides(intervals, k, width, deck_z, seen)
                         if params.crack_limit < width < params.abut_range

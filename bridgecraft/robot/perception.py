@@ -223,8 +223,7 @@ def held_top_face(camera: DepthCamera, data: mujoco.MjData, center: np.ndarray,
     is fitted over both sides, then again without the points more than `PLANE_OUTLIER` off
     it (pixels at the face's rim), and kept if `min_points` remain; from one side alone, of
     which the arm may hide half, the tilt would rest on a 1-2 cm stretch."""
-    _, depth = camera.capture(data)
-    points = camera.points(data, depth).reshape(-1, 3)
+    points = seen_points(camera, data)
     offset = points[:, :2] - center
     along = offset @ axis[:2]
     across = offset @ np.array([-axis[1], axis[0]])
@@ -256,8 +255,7 @@ def held_top_height(camera: DepthCamera, data: mujoco.MjData, center: np.ndarray
     """Height of the top face of a block held from above, seen where it sticks out beyond
     the fingers: between `end_from` and its end, along `axis`, either side of `center`
     (x, y), within `band` of `expected_top`. None if fewer than `min_points` are seen."""
-    _, depth = camera.capture(data)
-    points = camera.points(data, depth).reshape(-1, 3)
+    points = seen_points(camera, data)
     offset = points[:, :2] - center
     along = np.abs(offset @ axis[:2])
     across = np.abs(offset @ np.array([-axis[1], axis[0]]))
